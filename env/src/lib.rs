@@ -1,0 +1,28 @@
+//! r2s2r-env: the Rust core of r2s2r, a geometric Real2Sim2Real system for 6-DoF grasping in
+//! tabletop clutter.
+//!
+//! The modules follow the data flow of the design: [`objects`] make watertight [`mesh`]es,
+//! [`scene`] places them on a table and settles them with [`sim`] (rapier).
+//!
+//! # Naming scheme
+//! - Nouns are the paper's: `Scene`, `ObjectModel`, `ObjectSet`, `Category`.
+//!   Knobs live in `*Params` structs; every module has one `*Error` enum.
+//! - Functions are `verb_noun[_variant]`: `sample_scene`, `settle_scene`, `read_mesh`.
+//! - Units are SI (metres, kilograms, seconds, radians). World z is up and the table top is
+//!   the plane z = 0.
+#![warn(missing_docs)]
+
+pub mod io;
+pub mod math;
+pub mod mesh;
+pub mod objects;
+pub mod scene;
+pub mod sim;
+
+/// The types most programs need, in one import.
+pub mod prelude {
+    pub use crate::math::*;
+    pub use crate::mesh::{MeshTopology, TriMesh};
+    pub use crate::objects::{Category, ObjectModel, ObjectRecipe, ObjectSet, ObjectSetParams, Split};
+    pub use crate::scene::{Scene, SceneObject};
+}

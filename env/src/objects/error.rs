@@ -1,0 +1,32 @@
+use crate::mesh::MeshError;
+
+/// Why an object could not be built or imported.
+#[derive(thiserror::Error, Debug)]
+pub enum ObjectError {
+    /// A category name that is not one of bottle, bowl, can, mug.
+    #[error("category: unknown value {0:?} (expected one of bottle, bowl, can, mug)")]
+    UnknownCategory(String),
+    /// A shape parameter outside its valid range.
+    #[error("object {id}: field {field}: value {value} {reason}")]
+    BadParameter {
+        /// The object.
+        id: String,
+        /// The parameter.
+        field: String,
+        /// Its value.
+        value: f64,
+        /// The valid range.
+        reason: String,
+    },
+    /// The generated or imported mesh does not bound a solid.
+    #[error("object {id}: mesh is not watertight: {reason}")]
+    NotWatertight {
+        /// The object.
+        id: String,
+        /// Which check failed.
+        reason: String,
+    },
+    /// Reading or writing the mesh failed.
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+}

@@ -1,0 +1,20 @@
+//! The object set: procedural bottles, bowls, cans and mugs, and imported meshes.
+//!
+//! An object is stored as its recipe ([`ObjectRecipe`]: category, shape parameters, density,
+//! friction) and built on demand into an [`ObjectModel`]: a watertight mesh in the canonical
+//! frame (z up, resting on z = 0, centred in x and y) plus its exact convex decomposition.
+
+pub use self::category::Category;
+pub use self::error::ObjectError;
+pub use self::model::ObjectModel;
+pub use self::object_set::{ObjectSet, ObjectSetParams, Split};
+pub use self::recipe::{ObjectRecipe, Shape};
+pub use self::shapes::CanShape;
+
+mod category;
+mod error;
+mod model;
+mod object_set;
+mod recipe;
+mod revolve;
+mod shapes;

@@ -1,0 +1,1 @@
+//! Physics in rapier: building worlds from scenes and stepping them.
