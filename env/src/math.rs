@@ -15,6 +15,8 @@ pub type Vector3 = nalgebra::Vector3<f64>;
 pub type Isometry3 = nalgebra::Isometry3<f64>;
 /// A unit quaternion rotation.
 pub type UnitQuaternion = nalgebra::UnitQuaternion<f64>;
+/// A translation.
+pub type Translation3 = nalgebra::Translation3<f64>;
 
 /// Converts a core point to rapier's `f32` glam vector.
 pub fn to_glam_point(p: &Point3) -> GVec {

@@ -7,13 +7,14 @@ use std::path::Path;
 use super::{MeshError, TriMesh};
 use crate::math::Point3;
 
-/// Writes `mesh` as binary little-endian PLY (float32 positions, int32 indices), atomically.
+/// Writes `mesh` as binary little-endian PLY (float64 positions, so that a saved scene reloads
+/// bit-exact; int32 indices), atomically.
 pub fn write_ply(path: &Path, mesh: &TriMesh) -> Result<(), MeshError> {
-    let mut buf = Vec::with_capacity(64 + mesh.vertices.len() * 12 + mesh.triangles.len() * 13);
+    let mut buf = Vec::with_capacity(256 + mesh.vertices.len() * 24 + mesh.triangles.len() * 13);
     write!(
         buf,
         "ply\nformat binary_little_endian 1.0\ncomment r2s2r mesh, metres\nelement vertex {}\n\
-         property float x\nproperty float y\nproperty float z\nelement face {}\n\
+         property double x\nproperty double y\nproperty double z\nelement face {}\n\
          property list uchar int vertex_indices\nend_header\n",
         mesh.vertices.len(),
         mesh.triangles.len()
@@ -21,7 +22,7 @@ pub fn write_ply(path: &Path, mesh: &TriMesh) -> Result<(), MeshError> {
     .expect("writing to a Vec cannot fail");
     for p in &mesh.vertices {
         for c in p.iter() {
-            buf.extend_from_slice(&(*c as f32).to_le_bytes());
+            buf.extend_from_slice(&c.to_le_bytes());
         }
     }
     for t in &mesh.triangles {
@@ -276,7 +277,7 @@ mod test {
         write_ply(&p, &cube).unwrap();
         let back = read_ply(&p).unwrap();
         assert_eq!(back.triangles, cube.triangles);
-        assert!((back.volume() - cube.volume()).abs() < 1e-7);
+        assert_eq!(back, cube);
     }
 
     #[test]
@@ -299,7 +300,7 @@ mod test {
         let p = dir.path().join("bad.ply");
         std::fs::write(
             &p,
-            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+            "ply\nformat ascii 1.0\nelement vertex 3\nproperty double x\nproperty double y\nproperty double z\n\
              element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n3 0 1 7\n",
         )
         .unwrap();

@@ -7,6 +7,7 @@
 pub use self::category::Category;
 pub use self::error::ObjectError;
 pub use self::model::ObjectModel;
+pub use self::model_cache::ModelCache;
 pub use self::object_set::{ObjectSet, ObjectSetParams, Split};
 pub use self::recipe::{ObjectRecipe, Shape};
 pub use self::shapes::CanShape;
@@ -14,6 +15,7 @@ pub use self::shapes::CanShape;
 mod category;
 mod error;
 mod model;
+mod model_cache;
 mod object_set;
 mod recipe;
 mod revolve;

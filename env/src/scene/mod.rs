@@ -2,6 +2,18 @@
 //!
 //! A replica is a [`Scene`] too; only its [`SceneSource`] differs.
 
+pub use self::error::SceneError;
+pub use self::format::{SCENE_FORMAT, SCENE_VERSION, load_scene, load_scene_dir, save_scene};
+pub use self::rearrange::rearrange_scene;
+pub use self::sample::{SceneParams, sample_scene, scene_seed};
 pub use self::scene::{Scene, SceneObject, SceneSource, Table};
+pub use self::scene_set::{generate_scenes, save_scene_dir};
+pub use self::settle::{SettleParams, settle_scene};
 
+mod error;
+mod format;
+mod rearrange;
+mod sample;
 mod scene;
+mod scene_set;
+mod settle;

@@ -1,0 +1,201 @@
+//! The scene file: JSON with a format version, referencing binary PLY meshes beside it.
+//!
+//! ```text
+//! DIR/test_0000.json            the scene
+//! DIR/meshes/can_0123.ply       the object's surface, canonical frame, metres
+//! DIR/meshes/can_0123.parts.ply its convex pieces, one connected component each
+//! ```
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::{Scene, SceneError, SceneObject, SceneSource, Table};
+use crate::math::{Isometry3, Real, Translation3, UnitQuaternion};
+use crate::mesh::{read_ply, write_ply};
+use crate::objects::{Category, ObjectModel};
+
+/// The `format` field of every scene file.
+pub const SCENE_FORMAT: &str = "r2s2r-scene";
+/// The version this build reads and writes.
+pub const SCENE_VERSION: u32 = 1;
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    format: String,
+    version: u32,
+    id: String,
+    source: SceneSource,
+    seed: u64,
+    table: Table,
+    objects: Vec<ObjectEntry>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectEntry {
+    object: String,
+    category: Category,
+    mesh: String,
+    parts: String,
+    mass: Real,
+    friction: Real,
+    pose: PoseEntry,
+}
+
+/// A pose as it appears in files: position in metres, quaternion as `[x, y, z, w]`.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PoseEntry {
+    position: [Real; 3],
+    quaternion: [Real; 4],
+}
+
+impl From<&Isometry3> for PoseEntry {
+    fn from(p: &Isometry3) -> Self {
+        let t = p.translation.vector;
+        let q = p.rotation.quaternion();
+        PoseEntry { position: [t.x, t.y, t.z], quaternion: [q.i, q.j, q.k, q.w] }
+    }
+}
+
+/// Writes `scene` as `dir/{id}.json` with its meshes under `dir/meshes/`. Each file is
+/// written atomically; meshes already present under the same name are kept.
+pub fn save_scene(scene: &Scene, dir: &Path) -> Result<PathBuf, SceneError> {
+    let mesh_dir = dir.join("meshes");
+    std::fs::create_dir_all(&mesh_dir).map_err(|e| SceneError::Io { path: mesh_dir.clone(), source: e })?;
+    let mut objects = Vec::with_capacity(scene.objects.len());
+    for obj in &scene.objects {
+        let m = &obj.model;
+        let mesh = format!("meshes/{}.ply", m.id);
+        let parts = format!("meshes/{}.parts.ply", m.id);
+        if !dir.join(&mesh).exists() {
+            write_ply(&dir.join(&mesh), &m.mesh)?;
+        }
+        if !dir.join(&parts).exists() {
+            let mut all = crate::mesh::TriMesh::default();
+            // Written in the vertex order that reading them back (by components) produces, so a
+            // loaded scene saves to the same bytes.
+            m.parts.iter().flat_map(|p| p.components()).for_each(|p| all.append(&p));
+            write_ply(&dir.join(&parts), &all)?;
+        }
+        objects.push(ObjectEntry {
+            object: m.id.clone(),
+            category: m.category,
+            mesh,
+            parts,
+            mass: m.mass,
+            friction: m.friction,
+            pose: (&obj.pose).into(),
+        });
+    }
+    let file = SceneFile {
+        format: SCENE_FORMAT.into(),
+        version: SCENE_VERSION,
+        id: scene.id.clone(),
+        source: scene.source.clone(),
+        seed: scene.seed,
+        table: scene.table.clone(),
+        objects,
+    };
+    let path = dir.join(format!("{}.json", scene.id));
+    let mut bytes = serde_json::to_vec_pretty(&file).expect("scene serialises");
+    bytes.push(b'\n');
+    crate::io::write_atomic(&path, &bytes).map_err(|e| SceneError::Io { path: path.clone(), source: e })?;
+    Ok(path)
+}
+
+/// Reads a scene file and the meshes it references.
+pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
+    load_scene_cached(path, &mut HashMap::new())
+}
+
+/// Reads every `*.json` scene in `dir`, in file-name order, sharing meshes between scenes.
+pub fn load_scene_dir(dir: &Path) -> Result<Vec<Scene>, SceneError> {
+    let rd = std::fs::read_dir(dir).map_err(|e| SceneError::Io { path: dir.to_path_buf(), source: e })?;
+    let mut files: Vec<PathBuf> =
+        rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "json")).collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(SceneError::Format {
+            path: dir.to_path_buf(),
+            field: "(directory)".into(),
+            reason: "holds no scene .json files".into(),
+        });
+    }
+    let mut cache = HashMap::new();
+    files.iter().map(|f| load_scene_cached(f, &mut cache)).collect()
+}
+
+fn load_scene_cached(path: &Path, cache: &mut HashMap<PathBuf, Arc<ObjectModel>>) -> Result<Scene, SceneError> {
+    let fmt =
+        |field: &str, reason: String| SceneError::Format { path: path.to_path_buf(), field: field.into(), reason };
+    let bytes = std::fs::read(path).map_err(|e| SceneError::Io { path: path.to_path_buf(), source: e })?;
+    // Check the header first so that a file of another format or version gets that message,
+    // not a complaint about some field deep inside.
+    let header: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| fmt("(json)", e.to_string()))?;
+    match header.get("format").and_then(|f| f.as_str()) {
+        Some(SCENE_FORMAT) => {}
+        other => return Err(fmt("format", format!("expected {SCENE_FORMAT:?}, found {other:?}"))),
+    }
+    match header.get("version").and_then(|v| v.as_u64()) {
+        Some(v) if v == SCENE_VERSION as u64 => {}
+        other => return Err(fmt("version", format!("this build reads version {SCENE_VERSION}, found {other:?}"))),
+    }
+    let file: SceneFile = serde_json::from_value(header).map_err(|e| fmt("(schema)", e.to_string()))?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let [hx, hy] = file.table.half_extents;
+    if !(hx > 0.0 && hy > 0.0 && hx.is_finite() && hy.is_finite()) {
+        return Err(fmt("table.half_extents", format!("{:?} must be positive", file.table.half_extents)));
+    }
+    let mut objects = Vec::with_capacity(file.objects.len());
+    for (i, e) in file.objects.into_iter().enumerate() {
+        let field = |f: &str| format!("objects[{i}].{f}");
+        for (name, v) in [("mass", e.mass), ("friction", e.friction)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(fmt(&field(name), format!("value {v} must be finite and positive")));
+            }
+        }
+        let [x, y, z] = e.pose.position;
+        let [qx, qy, qz, qw] = e.pose.quaternion;
+        let qn = (qx * qx + qy * qy + qz * qz + qw * qw).sqrt();
+        if (qn - 1.0).abs() >= 1e-3 || ![x, y, z].iter().all(|c| c.is_finite()) {
+            return Err(fmt(
+                &field("pose"),
+                format!("position {:?}, quaternion {:?} (norm {qn})", [x, y, z], [qx, qy, qz, qw]),
+            ));
+        }
+        let pose = Isometry3::from_parts(
+            Translation3::new(x, y, z),
+            // Files hold rounded unit quaternions; keep them bit-exact rather than renormalising.
+            if (qn - 1.0).abs() < 1e-6 {
+                UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(qw, qx, qy, qz))
+            } else {
+                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(qw, qx, qy, qz))
+            },
+        );
+        let mesh_path = dir.join(&e.mesh);
+        let model = match cache.get(&mesh_path) {
+            Some(m) => m.clone(),
+            None => {
+                let mesh = read_ply(&mesh_path).map_err(|err| fmt(&field("mesh"), err.to_string()))?;
+                let parts = read_ply(&dir.join(&e.parts)).map_err(|err| fmt(&field("parts"), err.to_string()))?;
+                let m = Arc::new(ObjectModel {
+                    id: e.object.clone(),
+                    category: e.category,
+                    mesh,
+                    parts: parts.components(),
+                    mass: e.mass,
+                    friction: e.friction,
+                });
+                cache.insert(mesh_path, m.clone());
+                m
+            }
+        };
+        objects.push(SceneObject { pose, model });
+    }
+    Ok(Scene { id: file.id, source: file.source, seed: file.seed, table: file.table, objects })
+}

@@ -1,0 +1,158 @@
+use rapier3d::prelude::*;
+
+use super::SimError;
+use crate::math::{Isometry3, from_glam_pose, to_glam_point, to_glam_pose};
+use crate::scene::Scene;
+
+/// Integration settings of every r2s2r world.
+///
+/// The defaults are the ones that grip reliably in rapier 0.36 (see `reference/rust_stack.md`):
+/// stiff contacts, four solver iterations, 240 Hz.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldParams {
+    /// Time step, s (default 1/240).
+    pub dt: f32,
+    /// Contact spring natural frequency, Hz (default 120; rapier's 30 lets light fingers sink in).
+    pub contact_frequency: f32,
+    /// Solver iterations (default 4; 2 lets off-centre grasps slip, more buys nothing).
+    pub solver_iterations: usize,
+    /// Gravity along z, m/s² (default −9.81).
+    pub gravity: f32,
+    /// Half thickness of the table slab below z = 0, m (default 0.025).
+    pub table_half_thickness: f32,
+}
+
+impl Default for WorldParams {
+    fn default() -> Self {
+        WorldParams {
+            dt: 1.0 / 240.0,
+            contact_frequency: 120.0,
+            solver_iterations: 4,
+            gravity: -9.81,
+            table_half_thickness: 0.025,
+        }
+    }
+}
+
+/// A rapier world holding a scene: a fixed table and one dynamic body per object.
+pub struct SceneWorld {
+    /// The rapier world.
+    pub world: PhysicsWorld,
+    /// The table's collider.
+    pub table: ColliderHandle,
+    /// One body per scene object, in the scene's order.
+    pub bodies: Vec<RigidBodyHandle>,
+    /// One compound collider per scene object, in the scene's order.
+    pub colliders: Vec<ColliderHandle>,
+}
+
+impl SceneWorld {
+    /// Builds the world. Each object's collider is the compound of its convex pieces, with the
+    /// object's mass spread uniformly over them.
+    pub fn build(scene: &Scene, params: &WorldParams) -> Result<SceneWorld, SimError> {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, params.gravity);
+        let ip = &mut world.integration_parameters;
+        ip.dt = params.dt;
+        ip.contact_softness.natural_frequency = params.contact_frequency;
+        ip.static_contact_softness.natural_frequency = 2.0 * params.contact_frequency;
+        ip.num_solver_iterations = params.solver_iterations;
+
+        let [hx, hy] = scene.table.half_extents;
+        let h = params.table_half_thickness;
+        let table_body = world.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -h)));
+        let table = world.insert_collider(
+            ColliderBuilder::cuboid(hx as f32, hy as f32, h).friction(scene.table.friction as f32),
+            Some(table_body),
+        );
+        let mut bodies = Vec::with_capacity(scene.objects.len());
+        let mut colliders = Vec::with_capacity(scene.objects.len());
+        for (i, obj) in scene.objects.iter().enumerate() {
+            let m = &obj.model;
+            for (field, value) in [("mass", m.mass), ("friction", m.friction)] {
+                if !(value.is_finite() && value > 0.0) {
+                    return Err(SimError::BadMaterial { object: m.id.clone(), field, value });
+                }
+            }
+            let shape = compound_shape(m)?;
+            let body =
+                world.insert_body(RigidBodyBuilder::dynamic().pose(to_glam_pose(&obj.pose)).user_data(i as u128));
+            let col = world.insert_collider(
+                ColliderBuilder::new(shape).mass(m.mass as f32).friction(m.friction as f32).user_data(i as u128),
+                Some(body),
+            );
+            bodies.push(body);
+            colliders.push(col);
+        }
+        Ok(SceneWorld { world, table, bodies, colliders })
+    }
+
+    /// The current pose of object `i`.
+    pub fn pose(&self, i: usize) -> Isometry3 {
+        from_glam_pose(self.world.bodies[self.bodies[i]].position())
+    }
+
+    /// The largest linear speed (m/s) and angular speed (rad/s) over all objects.
+    pub fn max_speeds(&self) -> (f32, f32) {
+        self.bodies.iter().fold((0.0f32, 0.0f32), |(v, w), h| {
+            let b = &self.world.bodies[*h];
+            (v.max(b.linvel().length()), w.max(b.angvel().length()))
+        })
+    }
+}
+
+/// Most vertices a hull face may have. parry 0.31 builds a face's contact patch from its
+/// first four vertices only (`ConvexPolyhedron::local_support_feature`), so a can resting on
+/// its 40-gon base is held up on one side and rocks at ~3 rad/s; see
+/// `env/tests/regress_hull_face_jitter.rs`.
+pub const MAX_FACE_VERTICES: usize = 4;
+
+/// The compound of an object's convex pieces, each made safe to rest on a face.
+pub(crate) fn compound_shape(model: &crate::objects::ObjectModel) -> Result<SharedShape, SimError> {
+    let mut shapes = Vec::with_capacity(model.parts.len());
+    for (k, part) in model.parts.iter().enumerate() {
+        let pts: Vec<Vector> = part.vertices.iter().map(to_glam_point).collect();
+        let hull = resting_hull(&pts).ok_or_else(|| SimError::DegeneratePart {
+            object: model.id.clone(),
+            part: k,
+            points: pts.len(),
+        })?;
+        shapes.push((Pose::IDENTITY, hull));
+    }
+    if shapes.is_empty() {
+        return Err(SimError::DegeneratePart { object: model.id.clone(), part: 0, points: 0 });
+    }
+    Ok(SharedShape::compound(shapes))
+}
+
+/// The convex hull of `points`, reshaped so that no face has more than
+/// [`MAX_FACE_VERTICES`] vertices: on a larger face four vertices spread around it are kept
+/// and the others are sunk into the solid by at most 0.5 mm, which turns the face into a
+/// quadrilateral with a narrow bevel around it.
+pub fn resting_hull(points: &[Vector]) -> Option<SharedShape> {
+    let shape = SharedShape::convex_hull(points)?;
+    let poly = shape.as_convex_polyhedron()?;
+    let adj = poly.vertices_adj_to_face();
+    let mut pts = points.to_vec();
+    let mut changed = false;
+    // One pass over the original faces: sinking the vertices of one face must not be undone or
+    // compounded by the bevel faces it creates.
+    for face in poly.faces().iter().filter(|f| f.num_vertices_or_edges as usize > MAX_FACE_VERTICES) {
+        let first = face.first_vertex_or_edge as usize;
+        let n = face.num_vertices_or_edges as usize;
+        let ring: Vec<Vector> = adj[first..first + n].iter().map(|&v| poly.points()[v as usize]).collect();
+        let centre = ring.iter().copied().sum::<Vector>() / n as f32;
+        let size = ring.iter().map(|p| (*p - centre).length()).fold(0.0, f32::max);
+        let sink = (0.02 * size).min(1e-3);
+        for (i, r) in ring.iter().enumerate() {
+            if [0, n / 4, n / 2, 3 * n / 4].contains(&i) {
+                continue;
+            }
+            for p in pts.iter_mut().filter(|p| (**p - *r).length_squared() < 1e-12) {
+                *p -= face.normal * sink;
+                changed = true;
+            }
+        }
+    }
+    if changed { SharedShape::convex_hull(&pts) } else { Some(shape) }
+}
