@@ -14,6 +14,8 @@ mod error;
 mod format;
 mod rearrange;
 mod sample;
+// Files are named after their type, `Scene` included.
+#[allow(clippy::module_inception)]
 mod scene;
 mod scene_set;
 mod settle;
