@@ -1,1 +1,19 @@
+//! Python bindings of r2s2r: a thin layer that converts arguments, releases the GIL, calls
+//! `r2s2r-env`, and maps errors. All logic lives in the core crate.
+
 use pyo3::prelude::*;
+
+mod detach;
+mod error;
+mod objects;
+mod scenes;
+
+/// The native module `r2s2r._r2s2r`; the `r2s2r` package re-exports it by stage.
+#[pymodule]
+fn _r2s2r(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    error::register(m)?;
+    objects::register(m)?;
+    scenes::register(m)?;
+    Ok(())
+}

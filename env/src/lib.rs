@@ -12,6 +12,7 @@
 //!   the plane z = 0.
 #![warn(missing_docs)]
 
+pub mod bench;
 pub mod io;
 pub mod math;
 pub mod mesh;

@@ -1,0 +1,84 @@
+"""``r2s2r scenes``: sample, rearrange, inspect and draw tabletop scenes."""
+
+from __future__ import annotations
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "scenes",
+        help="tabletop scenes: generate, rearrange, info",
+        description="Tabletop scenes of 5-10 upright objects, placed by rejection sampling with exact "
+        "collision tests and settled by rapier. One JSON file per scene, meshes in meshes/.",
+    )
+    verbs = p.add_subparsers(dest="action", metavar="ACTION", required=True)
+
+    g = verbs.add_parser("generate", help="sample scenes from one split of the object set")
+    g.add_argument("--split", choices=["train", "test"], default="test", help="object split (default test)")
+    g.add_argument("--count", type=int, default=None, help="number of scenes (default: 80 train, 30 test)")
+    g.add_argument("--seed", type=int, default=0, help="scene seed (default 0)")
+    g.add_argument("--object-seed", type=int, default=0, help="seed of the object set (default 0)")
+    g.add_argument("--min-objects", type=int, default=5, help="fewest objects per scene (default 5)")
+    g.add_argument("--max-objects", type=int, default=10, help="most objects per scene (default 10)")
+    g.add_argument("--out", required=True, help="output directory (written atomically)")
+    g.set_defaults(run=run_generate)
+
+    r = verbs.add_parser("rearrange", help="same objects, new poses (the paper's rearranged setting)")
+    r.add_argument("dir", help="directory of scenes to rearrange")
+    r.add_argument("--seed", type=int, default=0, help="seed of the new poses (default 0)")
+    r.add_argument("--out", required=True, help="output directory (written atomically)")
+    r.set_defaults(run=run_rearrange)
+
+    i = verbs.add_parser("info", help="validate a scene file and print its objects")
+    i.add_argument("file", help="a scene .json file")
+    i.set_defaults(run=run_info)
+
+
+def print_summary(s: dict) -> None:
+    cats: dict[str, int] = {}
+    for o in s["objects"]:
+        cats[o["category"]] = cats.get(o["category"], 0) + 1
+    mix = ", ".join(f"{n} {c}" for c, n in sorted(cats.items()))
+    print(f"  {s['id']}: {len(s['objects'])} objects ({mix})")
+
+
+def run_generate(args) -> int:
+    from r2s2r import scenes
+
+    count = args.count if args.count is not None else (80 if args.split == "train" else 30)
+    out = scenes.generate(
+        args.split,
+        count,
+        args.seed,
+        args.out,
+        object_seed=args.object_seed,
+        min_objects=args.min_objects,
+        max_objects=args.max_objects,
+    )
+    print(f"wrote {len(out)} {args.split} scenes to {args.out}")
+    for s in out:
+        print_summary(s)
+    return 0
+
+
+def run_rearrange(args) -> int:
+    from r2s2r import scenes
+
+    out = scenes.rearrange(args.dir, args.seed, args.out)
+    print(f"wrote {len(out)} rearranged scenes to {args.out}")
+    for s in out:
+        print_summary(s)
+    return 0
+
+
+def run_info(args) -> int:
+    from r2s2r import scenes
+
+    s = scenes.describe(args.file)
+    print(f"{args.file}: scene {s['id']}, source {s['source']['kind']}, seed {s['seed']}")
+    for o in s["objects"]:
+        x, y, z = o["position"]
+        print(
+            f"  {o['object']:<12} {o['category']:<7} {o['mass'] * 1000:7.1f} g  at ({x:+.3f}, {y:+.3f}, {z:+.3f}) m  "
+            f"{o['triangles']} triangles, {o['parts']} convex parts"
+        )
+    return 0

@@ -1,0 +1,42 @@
+"""Tabletop scenes: 5-10 upright objects on a table, settled by rapier.
+
+A scene directory holds one ``{id}.json`` per scene and a ``meshes/`` folder of binary PLY
+files. Replicas use the same format.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+from r2s2r import _r2s2r
+
+
+def generate(
+    split: str = "test",
+    count: int = 30,
+    seed: int = 0,
+    out: str | os.PathLike = "scenes_out",
+    *,
+    object_seed: int = 0,
+    min_objects: int = 5,
+    max_objects: int = 10,
+) -> list[dict]:
+    """Sample ``count`` scenes from the objects of ``split`` ("train" or "test") into ``out``.
+
+    The directory appears whole or not at all. Returns one summary dict per scene.
+    """
+    text = _r2s2r.generate_scenes(
+        split, int(count), int(seed), os.fspath(out), int(object_seed), int(min_objects), int(max_objects)
+    )
+    return json.loads(text)
+
+
+def rearrange(src: str | os.PathLike, seed: int, out: str | os.PathLike) -> list[dict]:
+    """Keep each scene's objects and sample new poses (the paper's rearranged setting)."""
+    return json.loads(_r2s2r.rearrange_scenes(os.fspath(src), int(seed), os.fspath(out)))
+
+
+def describe(path: str | os.PathLike) -> dict:
+    """Load and validate a scene file; return its summary (objects, categories, poses)."""
+    return json.loads(_r2s2r.describe_scene(os.fspath(path)))

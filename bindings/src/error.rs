@@ -1,0 +1,84 @@
+//! The one place where core errors become Python exceptions.
+
+use pyo3::exceptions::{PyException, PyFileNotFoundError, PyValueError};
+use pyo3::prelude::*;
+use r2s2r_env::mesh::MeshError;
+use r2s2r_env::objects::ObjectError;
+use r2s2r_env::scene::SceneError;
+
+pyo3::create_exception!(
+    r2s2r,
+    R2S2RError,
+    PyException,
+    "An r2s2r operation failed; the message names the file, the field and the value."
+);
+
+/// Any core error, on its way to Python.
+#[derive(Debug)]
+pub enum Error {
+    /// A scene could not be sampled, read or written.
+    Scene(SceneError),
+    /// An object could not be built or imported.
+    Object(ObjectError),
+    /// A mesh could not be read or written.
+    Mesh(MeshError),
+    /// A bad argument from Python.
+    Argument(String),
+    /// Rust panicked: a bug, reported rather than crashing the interpreter.
+    Panic(String),
+}
+
+impl From<SceneError> for Error {
+    fn from(e: SceneError) -> Self {
+        Error::Scene(e)
+    }
+}
+impl From<ObjectError> for Error {
+    fn from(e: ObjectError) -> Self {
+        Error::Object(e)
+    }
+}
+impl From<MeshError> for Error {
+    fn from(e: MeshError) -> Self {
+        Error::Mesh(e)
+    }
+}
+
+fn is_not_found(e: &std::io::Error) -> bool {
+    e.kind() == std::io::ErrorKind::NotFound
+}
+
+impl From<Error> for PyErr {
+    fn from(e: Error) -> PyErr {
+        match e {
+            Error::Argument(m) => PyValueError::new_err(m),
+            Error::Panic(m) => R2S2RError::new_err(format!("internal error (please report): {m}")),
+            Error::Scene(SceneError::BadParameter { .. }) | Error::Object(ObjectError::UnknownCategory(_)) => {
+                PyValueError::new_err(e_to_string(&e))
+            }
+            Error::Scene(SceneError::Io { ref source, .. }) | Error::Mesh(MeshError::Io { ref source, .. })
+                if is_not_found(source) =>
+            {
+                PyFileNotFoundError::new_err(e_to_string(&e))
+            }
+            Error::Object(ObjectError::Mesh(MeshError::Io { ref source, .. })) if is_not_found(source) => {
+                PyFileNotFoundError::new_err(e_to_string(&e))
+            }
+            other => R2S2RError::new_err(e_to_string(&other)),
+        }
+    }
+}
+
+fn e_to_string(e: &Error) -> String {
+    match e {
+        Error::Scene(x) => x.to_string(),
+        Error::Object(x) => x.to_string(),
+        Error::Mesh(x) => x.to_string(),
+        Error::Argument(x) | Error::Panic(x) => x.clone(),
+    }
+}
+
+/// Adds the exception classes to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("R2S2RError", m.py().get_type::<R2S2RError>())
+}
