@@ -26,6 +26,16 @@ pub enum ObjectError {
         /// Which check failed.
         reason: String,
     },
+    /// An imported mesh is not the size of a household object (1 cm to 1 m), usually a unit mistake.
+    #[error("{}: largest extent {largest} m is outside 0.01-1 m for a household object{hint}", path.display())]
+    BadSize {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Largest side of the bounding box after scaling, m.
+        largest: f64,
+        /// A suggested `--scale`, when one unit mistake explains the size (may be empty).
+        hint: String,
+    },
     /// Reading or writing the mesh failed.
     #[error(transparent)]
     Mesh(#[from] MeshError),

@@ -6,6 +6,7 @@
 
 pub use self::category::Category;
 pub use self::error::ObjectError;
+pub use self::import::{ImportParams, ImportReport, UpAxis, import_object};
 pub use self::model::ObjectModel;
 pub use self::object_set::{ObjectSet, ObjectSetParams, Split};
 pub use self::recipe::{ObjectRecipe, Shape};
@@ -13,6 +14,7 @@ pub use self::shapes::CanShape;
 
 mod category;
 mod error;
+mod import;
 mod model;
 mod object_set;
 mod recipe;

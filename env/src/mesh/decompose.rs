@@ -1,0 +1,128 @@
+//! Approximate convex decomposition (parry's VHACD) of arbitrary closed meshes, with a disk cache.
+
+use std::path::{Path, PathBuf};
+
+use rapier3d::parry::transformation::vhacd::{VHACD, VHACDParameters};
+use sha2::{Digest, Sha256};
+
+use super::{MeshError, TriMesh, read_ply, write_ply};
+use crate::math::{Point3, Real, to_glam_point};
+
+/// The knobs of [`convex_decompose`]; `Display` prints all of them, for logs and cache keys.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DecompositionParams {
+    /// Voxels along the longest side of the bounding box (default 64, range 16-256; cost grows ~ cubically).
+    pub resolution: u32,
+    /// Upper bound on the number of convex pieces (default 32, range 1-1024).
+    pub max_hulls: u32,
+    /// Largest accepted concavity: hull volume minus solid volume over the mesh's volume
+    /// (dimensionless; default 0.01, range 0.001-0.1; lower gives more, tighter pieces).
+    pub concavity: Real,
+}
+
+impl Default for DecompositionParams {
+    fn default() -> Self {
+        DecompositionParams { resolution: 64, max_hulls: 32, concavity: 0.01 }
+    }
+}
+
+impl std::fmt::Display for DecompositionParams {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "vhacd resolution {} max_hulls {} concavity {}", self.resolution, self.max_hulls, self.concavity)
+    }
+}
+
+/// Splits the solid bounded by `mesh` into convex pieces, each a closed outward mesh.
+///
+/// Hulls are built from the mesh's own vertices that fall in each voxel cluster (VHACD's exact
+/// hulls), so they do not grow by a voxel. Flat pieces are dropped; if nothing is left, the one
+/// convex hull of the whole mesh is returned. Output is deterministic for a given input.
+pub fn convex_decompose(mesh: &TriMesh, params: &DecompositionParams) -> Vec<TriMesh> {
+    let points: Vec<_> = mesh.vertices.iter().map(to_glam_point).collect();
+    let vhacd_params = VHACDParameters {
+        resolution: params.resolution,
+        max_convex_hulls: params.max_hulls,
+        concavity: params.concavity as f32,
+        ..VHACDParameters::default()
+    };
+    let vhacd = VHACD::decompose(&vhacd_params, &points, &mesh.triangles, true);
+    let mut hulls: Vec<TriMesh> = vhacd
+        .compute_exact_convex_hulls(&points, &mesh.triangles)
+        .into_iter()
+        .filter_map(|(v, t)| outward_hull(v, t))
+        .collect();
+    if hulls.is_empty() {
+        let (v, t) = rapier3d::parry::transformation::convex_hull(&points);
+        hulls.extend(outward_hull(v, t));
+    }
+    // Re-index each hull in order of first use, exactly as reading the cache file back does.
+    let mut all = TriMesh::default();
+    for h in &hulls {
+        all.append(h);
+    }
+    all.components()
+}
+
+fn outward_hull(vertices: Vec<rapier3d::math::Vector>, triangles: Vec<[u32; 3]>) -> Option<TriMesh> {
+    let vertices = vertices.iter().map(|p| Point3::new(p.x as Real, p.y as Real, p.z as Real)).collect();
+    let mut hull = TriMesh::new(vertices, triangles).ok()?;
+    let volume = hull.volume();
+    if volume < 0.0 {
+        hull.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+    }
+    (volume.abs() > 0.0 && hull.triangles.len() >= 4).then_some(hull)
+}
+
+/// The cache file for `mesh` decomposed with `params` in `cache_dir`.
+fn cache_path(mesh: &TriMesh, params: &DecompositionParams, cache_dir: &Path) -> PathBuf {
+    let key = Sha256::digest(format!("r2s2r convex decomposition v1\n{}\n{params}", mesh.content_hash()));
+    let hex: String = key.iter().take(16).map(|b| format!("{b:02x}")).collect();
+    cache_dir.join(format!("hulls-{hex}.ply"))
+}
+
+/// [`convex_decompose`] through a cache in `cache_dir`, keyed by the mesh's content hash and the
+/// parameters; returns the hulls and whether they came from the cache.
+///
+/// The hulls of one call are stored as one PLY whose connected components are the hulls. Their
+/// vertices are VHACD's `f32` values, so the file round-trips them exactly. An unreadable cache
+/// file is recomputed and overwritten.
+pub fn convex_decompose_cached(
+    mesh: &TriMesh,
+    params: &DecompositionParams,
+    cache_dir: &Path,
+) -> Result<(Vec<TriMesh>, bool), MeshError> {
+    let path = cache_path(mesh, params, cache_dir);
+    if path.exists()
+        && let Ok(stored) = read_ply(&path)
+    {
+        return Ok((stored.components(), true));
+    }
+    let hulls = convex_decompose(mesh, params);
+    let mut all = TriMesh::default();
+    for h in &hulls {
+        all.append(h);
+    }
+    write_ply(&path, &all)?;
+    Ok((hulls, false))
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+    use crate::math::Vector3;
+
+    #[test]
+    fn a_box_is_one_closed_hull() {
+        let cube = TriMesh::cuboid(Vector3::new(0.05, 0.03, 0.02));
+        let hulls = convex_decompose(&cube, &DecompositionParams::default());
+        assert_eq!(hulls.len(), 1);
+        assert!(hulls[0].topology().is_watertight());
+        assert!((hulls[0].volume() - cube.volume()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn display_names_every_knob() {
+        let p = DecompositionParams { resolution: 32, max_hulls: 8, concavity: 0.025 };
+        assert_eq!(p.to_string(), "vhacd resolution 32 max_hulls 8 concavity 0.025");
+    }
+}

@@ -1,0 +1,167 @@
+//! Importing a real object's mesh (a scan or a CAD export) into the canonical object frame.
+
+use std::path::{Path, PathBuf};
+
+use super::{Category, ObjectError, ObjectModel};
+use crate::math::{Real, Vector3};
+use crate::mesh::{
+    DecompositionParams, RepairParams, RepairReport, TriMesh, convex_decompose, convex_decompose_cached, read_mesh,
+    repair_mesh,
+};
+
+/// Which file axis points up.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum UpAxis {
+    /// y is up (many scanners, glTF, Blender OBJ exports); rotated so that y becomes z.
+    Y,
+    /// z is up, as in the canonical frame.
+    #[default]
+    Z,
+}
+
+/// How to read one object file: its identity, units, orientation and material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImportParams {
+    /// Id of the object within its set.
+    pub id: String,
+    /// The category.
+    pub category: Category,
+    /// Multiplies file coordinates into metres (default 1; 0.01 for centimetres, 0.001 for millimetres; > 0).
+    pub scale: Real,
+    /// The file's up axis (default z).
+    pub up: UpAxis,
+    /// Density of the solid, kg/m³ (default 500, range 100-3000).
+    pub density: Real,
+    /// Coulomb friction coefficient (default 0.8, range 0.2-1.5).
+    pub friction: Real,
+    /// Mesh repair tolerances.
+    pub repair: RepairParams,
+    /// Convex decomposition knobs.
+    pub decomposition: DecompositionParams,
+    /// Where decompositions are cached (default none: always decompose).
+    pub cache_dir: Option<PathBuf>,
+}
+
+impl ImportParams {
+    /// Defaults for an object `id` of `category`: metres, z up, density 500, friction 0.8.
+    pub fn new(id: impl Into<String>, category: Category) -> Self {
+        ImportParams {
+            id: id.into(),
+            category,
+            scale: 1.0,
+            up: UpAxis::Z,
+            density: 500.0,
+            friction: 0.8,
+            repair: RepairParams::default(),
+            decomposition: DecompositionParams::default(),
+            cache_dir: None,
+        }
+    }
+}
+
+/// What importing did, for the log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImportReport {
+    /// The file read.
+    pub path: PathBuf,
+    /// Vertices and triangles as read.
+    pub input_size: (usize, usize),
+    /// What repair changed.
+    pub repair: RepairReport,
+    /// Size of the canonical mesh's bounding box, m.
+    pub extent: Vector3,
+    /// Enclosed volume, m³.
+    pub volume: Real,
+    /// Number of convex pieces.
+    pub hulls: usize,
+    /// Whether the convex pieces came from the cache.
+    pub cached_decomposition: bool,
+}
+
+/// Smallest and largest extent of a household object, m.
+const SIZE_RANGE: (Real, Real) = (0.01, 1.0);
+
+/// Reads, scales, turns z-up, repairs, recentres and decomposes an object mesh.
+///
+/// The result is in the canonical frame: metres, z up, centred in x and y on its bounding box,
+/// resting on z = 0. Its mass is volume × density. A mesh that is not between 1 cm and 1 m in its
+/// largest extent is refused, with a suggested `scale` when it looks like millimetres or centimetres.
+pub fn import_object(path: &Path, params: &ImportParams) -> Result<(ObjectModel, ImportReport), ObjectError> {
+    let bad = |field: &str, value: Real, reason: &str| ObjectError::BadParameter {
+        id: params.id.clone(),
+        field: field.into(),
+        value,
+        reason: reason.into(),
+    };
+    if !(params.scale.is_finite() && params.scale > 0.0) {
+        return Err(bad("scale", params.scale, "must be a positive number"));
+    }
+    if !(100.0..=3000.0).contains(&params.density) {
+        return Err(bad("density", params.density, "is outside 100-3000 kg/m³"));
+    }
+    if !(0.2..=1.5).contains(&params.friction) {
+        return Err(bad("friction", params.friction, "is outside 0.2-1.5"));
+    }
+    let name = path.display().to_string();
+    let raw = read_mesh(path)?;
+    let input_size = (raw.vertices.len(), raw.triangles.len());
+    let mut mesh = raw.scaled(params.scale);
+    if params.up == UpAxis::Y {
+        // A +90° turn about x: y goes to z and z to -y; a rotation keeps the winding outward.
+        for p in &mut mesh.vertices {
+            *p = crate::math::Point3::new(p.x, -p.z, p.y);
+        }
+    }
+    let (mesh, repair) = repair_mesh(&mesh, &params.repair).map_err(|e| e.named(&name))?;
+    let mesh = canonical(mesh);
+    let (lo, hi) = mesh.aabb();
+    let extent = hi - lo;
+    check_size(path, extent.max(), params.scale)?;
+
+    let (parts, cached) = match &params.cache_dir {
+        Some(dir) => convex_decompose_cached(&mesh, &params.decomposition, dir)?,
+        None => (convex_decompose(&mesh, &params.decomposition), false),
+    };
+    let volume = mesh.volume();
+    let report = ImportReport {
+        path: path.to_path_buf(),
+        input_size,
+        repair,
+        extent,
+        volume,
+        hulls: parts.len(),
+        cached_decomposition: cached,
+    };
+    let model = ObjectModel {
+        id: params.id.clone(),
+        category: params.category,
+        mesh,
+        parts,
+        mass: volume * params.density,
+        friction: params.friction,
+    };
+    Ok((model, report))
+}
+
+/// Moves the mesh so its bounding box is centred in x and y and its lowest point is at z = 0.
+fn canonical(mesh: TriMesh) -> TriMesh {
+    let (lo, hi) = mesh.aabb();
+    let shift = Vector3::new(-(lo.x + hi.x) / 2.0, -(lo.y + hi.y) / 2.0, -lo.z);
+    TriMesh { vertices: mesh.vertices.iter().map(|p| p + shift).collect(), triangles: mesh.triangles }
+}
+
+fn check_size(path: &Path, largest: Real, scale: Real) -> Result<(), ObjectError> {
+    let (min, max) = SIZE_RANGE;
+    if (min..=max).contains(&largest) {
+        return Ok(());
+    }
+    // Of the usual unit mistakes, suggest the one that makes the object closest to 10 cm.
+    let mistakes = [(0.001, "millimetres"), (0.01, "centimetres"), (100.0, "metres scaled twice")];
+    let hint = mistakes
+        .iter()
+        .filter(|(f, _)| (min..=max).contains(&(largest * f)))
+        .min_by(|a, b| (largest * a.0 / 0.1).ln().abs().total_cmp(&(largest * b.0 / 0.1).ln().abs()))
+        .map(|(f, unit)| format!("; it looks like {unit}: try --scale {}", scale * f))
+        .unwrap_or_default();
+    Err(ObjectError::BadSize { path: path.to_path_buf(), largest, hint })
+}
