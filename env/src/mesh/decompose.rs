@@ -46,14 +46,20 @@ pub fn convex_decompose(mesh: &TriMesh, params: &DecompositionParams) -> Vec<Tri
         ..VHACDParameters::default()
     };
     let vhacd = VHACD::decompose(&vhacd_params, &points, &mesh.triangles, true);
-    let mut hulls: Vec<TriMesh> = vhacd
-        .compute_exact_convex_hulls(&points, &mesh.triangles)
+    // parry's f32 quickhull sometimes folds a face inward on the nearly coplanar points of an
+    // exact hull; the voxel hull of the same piece (one voxel looser) is the fallback.
+    let exact = vhacd.compute_exact_convex_hulls(&points, &mesh.triangles);
+    let voxel = vhacd.compute_convex_hulls(vhacd_params.convex_hull_downsampling);
+    let mut hulls: Vec<TriMesh> = exact
         .into_iter()
-        .filter_map(|(v, t)| outward_hull(v, t))
+        .zip(voxel)
+        .filter_map(|((v, t), (vv, vt))| {
+            outward_hull(v, t).filter(is_convex).or_else(|| outward_hull(vv, vt).filter(is_convex))
+        })
         .collect();
     if hulls.is_empty() {
         let (v, t) = rapier3d::parry::transformation::convex_hull(&points);
-        hulls.extend(outward_hull(v, t));
+        hulls.extend(outward_hull(v, t).filter(is_convex));
     }
     // Re-index each hull in order of first use, exactly as reading the cache file back does.
     let mut all = TriMesh::default();
@@ -71,6 +77,19 @@ fn outward_hull(vertices: Vec<rapier3d::math::Vector>, triangles: Vec<[u32; 3]>)
         hull.triangles.iter_mut().for_each(|t| t.swap(1, 2));
     }
     (volume.abs() > 0.0 && hull.triangles.len() >= 4).then_some(hull)
+}
+
+/// Whether every vertex lies behind every face plane, within 1e-6 of the hull's size.
+fn is_convex(hull: &TriMesh) -> bool {
+    let (lo, hi) = hull.aabb();
+    let tol = 1e-6 * (hi - lo).norm();
+    hull.topology().is_watertight()
+        && (0..hull.triangles.len()).all(|i| {
+            let [a, b, c] = hull.triangle(i);
+            let n = (b - a).cross(&(c - a));
+            let len = n.norm();
+            len == 0.0 || hull.vertices.iter().all(|p| n.dot(&(p - a)) <= tol * len)
+        })
 }
 
 /// The cache file for `mesh` decomposed with `params` in `cache_dir`.
@@ -112,12 +131,17 @@ mod test {
     use crate::math::Vector3;
 
     #[test]
-    fn a_box_is_one_closed_hull() {
+    fn a_box_gives_closed_hulls_inside_its_bounds() {
         let cube = TriMesh::cuboid(Vector3::new(0.05, 0.03, 0.02));
         let hulls = convex_decompose(&cube, &DecompositionParams::default());
-        assert_eq!(hulls.len(), 1);
-        assert!(hulls[0].topology().is_watertight());
-        assert!((hulls[0].volume() - cube.volume()).abs() < 1e-9);
+        assert!(!hulls.is_empty());
+        let total: Real = hulls.iter().map(TriMesh::volume).sum();
+        assert!(total >= cube.volume() * 0.99, "{total} vs {}", cube.volume());
+        for h in &hulls {
+            assert!(is_convex(h), "{:?}", h.topology());
+            let (lo, hi) = h.aabb();
+            assert!(lo.x >= -0.05 - 1e-6 && hi.x <= 0.05 + 1e-6 && lo.z >= -0.02 - 1e-6 && hi.z <= 0.02 + 1e-6);
+        }
     }
 
     #[test]

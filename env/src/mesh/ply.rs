@@ -116,7 +116,10 @@ pub fn read_ply(path: &Path) -> Result<TriMesh, MeshError> {
     let mut line = String::new();
     let read_line = |r: &mut BufReader<std::fs::File>, line: &mut String| -> Result<(), MeshError> {
         line.clear();
-        let n = r.read_line(line).map_err(|e| MeshError::io(path, e))?;
+        let n = r.read_line(line).map_err(|e| match e.kind() {
+            std::io::ErrorKind::InvalidData => MeshError::format(path, "header", "is not text: not a PLY file"),
+            _ => MeshError::io(path, e),
+        })?;
         if n == 0 {
             return Err(MeshError::format(path, "header", "file ends before end_header"));
         }

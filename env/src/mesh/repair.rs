@@ -83,49 +83,72 @@ impl std::fmt::Display for RepairReport {
 /// of cell size `tolerance`, so the cost is linear. Returns the welded mesh and how many
 /// vertices were merged away.
 pub fn weld_vertices(mesh: &TriMesh, tolerance: Real) -> (TriMesh, usize) {
-    let mut reps: Vec<Point3> = Vec::new();
-    let mut map: Vec<u32> = Vec::with_capacity(mesh.vertices.len());
+    // Triangle soups repeat each corner ~6 times bit for bit: merging those first, with one hash
+    // lookup each, leaves far fewer points for the 27-cell search.
+    let (exact, merged) = weld_exact(mesh);
     if tolerance <= 0.0 {
-        let mut seen: HashMap<[u64; 3], u32> = HashMap::with_capacity(mesh.vertices.len());
-        for p in &mesh.vertices {
+        return (exact, merged);
+    }
+    let (near, more) = weld_near(&exact, tolerance);
+    (near, merged + more)
+}
+
+/// The mesh over the representative vertices `reps`, with vertex `i` replaced by `map[i]`.
+fn remapped(mesh: &TriMesh, reps: Vec<Point3>, map: &[u32]) -> (TriMesh, usize) {
+    let merged = mesh.vertices.len() - reps.len();
+    let triangles = mesh.triangles.iter().map(|t| t.map(|v| map[v as usize])).collect();
+    (TriMesh { vertices: reps, triangles }, merged)
+}
+
+fn weld_exact(mesh: &TriMesh) -> (TriMesh, usize) {
+    let mut reps: Vec<Point3> = Vec::new();
+    let mut seen: HashMap<[u64; 3], u32> = HashMap::with_capacity(mesh.vertices.len());
+    let map: Vec<u32> = mesh
+        .vertices
+        .iter()
+        .map(|p| {
             // Adding 0.0 turns -0.0 into 0.0, so both signs of zero weld.
             let key = [p.x, p.y, p.z].map(|c| (c + 0.0).to_bits());
-            let id = *seen.entry(key).or_insert_with(|| {
+            *seen.entry(key).or_insert_with(|| {
                 reps.push(*p);
                 reps.len() as u32 - 1
-            });
-            map.push(id);
-        }
-    } else {
-        let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::with_capacity(mesh.vertices.len());
-        let tol2 = tolerance * tolerance;
-        for p in &mesh.vertices {
-            let c = [p.x, p.y, p.z].map(|v| (v / tolerance).floor() as i64);
-            let mut best: Option<u32> = None;
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) else { continue };
-                        for &r in list {
-                            if (reps[r as usize] - p).norm_squared() <= tol2 && best.is_none_or(|b| r < b) {
-                                best = Some(r);
-                            }
+            })
+        })
+        .collect();
+    remapped(mesh, reps, &map)
+}
+
+/// [`weld_vertices`] for a positive tolerance, through a hash grid.
+fn weld_near(mesh: &TriMesh, tolerance: Real) -> (TriMesh, usize) {
+    let mut reps: Vec<Point3> = Vec::new();
+    let mut map: Vec<u32> = Vec::with_capacity(mesh.vertices.len());
+    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::with_capacity(mesh.vertices.len());
+    let tol2 = tolerance * tolerance;
+    for p in &mesh.vertices {
+        let c = [p.x, p.y, p.z].map(|v| (v / tolerance).floor() as i64);
+        let mut best: Option<u32> = None;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) else { continue };
+                    for &r in list {
+                        if (reps[r as usize] - p).norm_squared() <= tol2 && best.is_none_or(|b| r < b) {
+                            best = Some(r);
                         }
                     }
                 }
             }
-            let id = best.unwrap_or_else(|| {
-                reps.push(*p);
-                let id = reps.len() as u32 - 1;
-                grid.entry(c).or_default().push(id);
-                id
-            });
-            map.push(id);
         }
+        let id = best.unwrap_or_else(|| {
+            reps.push(*p);
+            let id = reps.len() as u32 - 1;
+            grid.entry(c).or_default().push(id);
+            id
+        });
+        map.push(id);
     }
-    let merged = mesh.vertices.len() - reps.len();
-    let triangles = mesh.triangles.iter().map(|t| t.map(|v| map[v as usize])).collect();
-    (TriMesh { vertices: reps, triangles }, merged)
+
+    remapped(mesh, reps, &map)
 }
 
 /// Repairs a mesh into one that bounds a solid, or says why it cannot.
@@ -481,4 +504,65 @@ fn without_unused_vertices(m: &TriMesh) -> TriMesh {
     }
     let triangles = m.triangles.iter().map(|t| t.map(|v| remap[v as usize])).collect();
     TriMesh { vertices, triangles }
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+    use crate::math::Isometry3;
+
+    fn cube() -> TriMesh {
+        TriMesh::cuboid(Vector3::new(0.05, 0.05, 0.05))
+    }
+
+    #[test]
+    fn weld_joins_near_vertices_only() {
+        let m = TriMesh {
+            vertices: vec![Point3::new(0.0, 0.0, 0.0), Point3::new(1e-7, 0.0, 0.0), Point3::new(1e-3, 0.0, 0.0)],
+            triangles: vec![[0, 1, 2]],
+        };
+        let (w, merged) = weld_vertices(&m, 1e-6);
+        assert_eq!(merged, 1);
+        assert_eq!(w.triangles, vec![[0, 0, 1]]);
+        assert_eq!(weld_vertices(&m, 0.0).1, 0);
+    }
+
+    #[test]
+    fn inside_out_cube_with_duplicates_and_a_missing_triangle_is_fixed() {
+        let mut m = cube();
+        m.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+        m.triangles.push(m.triangles[4]);
+        m.triangles.push([0, 0, 5]);
+        m.triangles.remove(7);
+        let (fixed, report) = repair_mesh(&m, &RepairParams { max_hole_perimeter: 2.0, ..Default::default() }).unwrap();
+        assert!(fixed.topology().is_watertight(), "{:?}", fixed.topology());
+        assert!((fixed.volume() - cube().volume()).abs() < 1e-12);
+        assert_eq!(report.dropped_duplicates, 1);
+        assert_eq!(report.dropped_degenerate, 1);
+        assert_eq!((report.filled_holes, report.added_triangles), (1, 1));
+        assert_eq!(report.flipped_triangles, 11);
+    }
+
+    #[test]
+    fn debris_is_dropped_and_output_is_deterministic() {
+        let mut m = cube();
+        m.append(&TriMesh::cuboid(Vector3::new(1e-3, 1e-3, 1e-3)).transformed(&Isometry3::translation(0.2, 0.0, 0.0)));
+        let (a, report) = repair_mesh(&m, &RepairParams::default()).unwrap();
+        let (b, _) = repair_mesh(&m, &RepairParams::default()).unwrap();
+        assert_eq!((report.dropped_components, report.dropped_component_triangles), (1, 12));
+        assert_eq!(a.content_hash(), b.content_hash());
+        assert_eq!(a.triangles.len(), 12);
+    }
+
+    #[test]
+    fn a_big_hole_is_refused_with_counts() {
+        let mut m = cube();
+        m.triangles.truncate(10);
+        match repair_mesh(&m, &RepairParams::default()) {
+            Err(MeshError::NotRepairable { boundary_edges: 4, non_manifold_edges: 0, reason, .. }) => {
+                assert!(reason.contains("4 edges"), "{reason}")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
 }

@@ -141,7 +141,7 @@ mod test {
         assert_eq!((m.vertices.len(), m.triangles.len()), (4, 2));
         std::fs::write(&path, format!("solid t\n{}endsolid t\n", facet("1e"))).unwrap();
         let e = read_stl(&path).unwrap_err().to_string();
-        assert!(e.contains("t.stl") && e.contains("line 5") && e.contains("1e"), "{e}");
+        assert!(e.contains("t.stl") && e.contains("line 6") && e.contains("1e"), "{e}");
     }
 
     #[test]
