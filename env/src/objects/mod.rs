@@ -6,6 +6,7 @@
 
 pub use self::category::Category;
 pub use self::error::ObjectError;
+pub use self::import::{ImportParams, ImportReport, UpAxis, import_object};
 pub use self::model::ObjectModel;
 pub use self::model_cache::ModelCache;
 pub use self::object_set::{ObjectSet, ObjectSetParams, Split};
@@ -14,6 +15,7 @@ pub use self::shapes::CanShape;
 
 mod category;
 mod error;
+mod import;
 mod model;
 mod model_cache;
 mod object_set;
