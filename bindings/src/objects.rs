@@ -57,6 +57,7 @@ fn counts(set: &ObjectSet, models: &[r2s2r_env::objects::ObjectModel]) -> serde_
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(generate_objects, m)?)?;
     m.add_function(wrap_pyfunction!(bench_objects, m)?)?;
+    m.add_function(wrap_pyfunction!(import_object, m)?)?;
     Ok(())
 }
 
@@ -74,5 +75,79 @@ pub fn bench_objects(py: Python<'_>, repeats: usize, seed: u64) -> PyResult<Stri
     run(py, move || {
         let b = r2s2r_env::bench::bench_objects(repeats, seed)?;
         Ok(serde_json::to_string(&b).expect("bench serialises"))
+    })
+}
+
+/// Imports a real mesh (OBJ, STL or PLY): scales, turns Y-up to Z-up, repairs, recentres
+/// into the canonical frame and decomposes it; writes `out/{id}.json` and its PLY files.
+///
+/// Args:
+///     path: the mesh file.
+///     category: bottle, bowl, can or mug.
+///     out: output directory.
+///     scale: factor to metres (0.01 for centimetres, 0.001 for millimetres).
+///     up: "z" or "y", the mesh's up axis.
+///     id: object id (default: the file name without extension).
+///     density: kg/m³; friction: Coulomb coefficient.
+///     cache_dir: where convex decompositions are cached (None: no cache).
+///
+/// Returns:
+///     str: JSON with the written file and the import report.
+#[pyfunction]
+#[pyo3(signature = (path, category, out, scale=1.0, up="z", id=None, density=500.0, friction=0.8, cache_dir=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn import_object(
+    py: Python<'_>,
+    path: PathBuf,
+    category: &str,
+    out: PathBuf,
+    scale: f64,
+    up: &str,
+    id: Option<String>,
+    density: f64,
+    friction: f64,
+    cache_dir: Option<PathBuf>,
+) -> PyResult<String> {
+    let category: Category = category.parse().map_err(Error::from)?;
+    let up = match up {
+        "z" | "Z" => r2s2r_env::objects::UpAxis::Z,
+        "y" | "Y" => r2s2r_env::objects::UpAxis::Y,
+        other => return Err(Error::Argument(format!("up: unknown value {other:?} (expected y or z)")).into()),
+    };
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(Error::Argument(format!("scale: value {scale} must be positive")).into());
+    }
+    let id =
+        id.unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or("object".into()));
+    run(py, move || {
+        let mut params = r2s2r_env::objects::ImportParams::new(id, category);
+        params.scale = scale;
+        params.up = up;
+        params.density = density;
+        params.friction = friction;
+        params.cache_dir = cache_dir;
+        let (model, report) = r2s2r_env::objects::import_object(&path, &params)?;
+        let provenance = serde_json::json!({
+            "source": path.display().to_string(),
+            "scale": scale,
+            "up": format!("{up:?}").to_lowercase(),
+            "repair": report.repair.to_string(),
+            "decomposition": params.decomposition.to_string(),
+        });
+        let file = r2s2r_env::objects::save_object(&model, &out, provenance)?;
+        Ok(serde_json::json!({
+            "file": file.display().to_string(),
+            "id": model.id,
+            "category": model.category.name(),
+            "triangles_in": report.input_size.1,
+            "triangles": model.mesh.triangles.len(),
+            "extent_m": [report.extent.x, report.extent.y, report.extent.z],
+            "volume_m3": report.volume,
+            "mass_kg": model.mass,
+            "hulls": report.hulls,
+            "cached_decomposition": report.cached_decomposition,
+            "repair": report.repair.to_string(),
+        })
+        .to_string())
     })
 }

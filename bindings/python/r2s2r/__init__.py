@@ -10,7 +10,7 @@ results. Errors arrive as ``ValueError`` (a bad argument), ``FileNotFoundError``
 ``r2s2r.R2S2RError``, with a message naming the file, the field and the value.
 """
 
-from r2s2r._r2s2r import R2S2RError, __version__
 from r2s2r import objects, scenes
+from r2s2r._r2s2r import R2S2RError, __version__
 
 __all__ = ["R2S2RError", "__version__", "objects", "scenes"]

@@ -14,3 +14,35 @@ def generate(seed: int = 0, out: str | os.PathLike = "objects.json") -> dict:
     Returns counts per category and split, and the mean mass per category (kg).
     """
     return json.loads(_r2s2r.generate_objects(int(seed), os.fspath(out)))
+
+
+def default_cache_dir() -> str:
+    """Where convex decompositions are cached: ``$R2S2R_CACHE/hulls`` or ``~/.cache/r2s2r/hulls``."""
+    root = os.environ.get("R2S2R_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "r2s2r")
+    return os.path.join(root, "hulls")
+
+
+def import_mesh(
+    path: str | os.PathLike,
+    category: str,
+    out: str | os.PathLike,
+    *,
+    scale: float = 1.0,
+    up: str = "z",
+    id: str | None = None,
+    density: float = 500.0,
+    friction: float = 0.8,
+    cache_dir: str | os.PathLike | None = "default",
+) -> dict:
+    """Import a real mesh (OBJ, STL or PLY) as an object of ``category``.
+
+    ``scale`` converts the file's units to metres (0.01 for centimetres); ``up`` is the file's
+    up axis ("y" or "z"). The mesh is repaired (welded, slivers and debris removed, small holes
+    filled, orientation fixed), recentred on the table frame and convex-decomposed; a mesh that
+    cannot be made watertight is refused with the reason. Returns the import report.
+    """
+    cache = default_cache_dir() if cache_dir == "default" else (os.fspath(cache_dir) if cache_dir else None)
+    text = _r2s2r.import_object(
+        os.fspath(path), category, os.fspath(out), float(scale), up, id, float(density), float(friction), cache
+    )
+    return json.loads(text)

@@ -26,7 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
         "label grasps by physics in rapier, and train and evaluate grasp networks.",
     )
     sub = parser.add_subparsers(dest="verb", metavar="VERB", required=True)
-    for name, module in VERBS.items():
+    for module in VERBS.values():
         module.add_parser(sub)
     return parser
 

@@ -1,0 +1,85 @@
+//! The object file: one object outside any scene (an imported scan, say), as JSON beside its
+//! surface and convex-piece PLY files.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::{Category, ObjectError, ObjectModel};
+use crate::math::Real;
+use crate::mesh::{MeshError, TriMesh, read_ply, write_ply};
+
+/// The `format` field of every object file.
+pub const OBJECT_FORMAT: &str = "r2s2r-object";
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectFile {
+    format: String,
+    version: u32,
+    id: String,
+    category: Category,
+    mass: Real,
+    friction: Real,
+    mesh: String,
+    parts: String,
+    /// Free-form provenance (source file, scale, repair report).
+    #[serde(default)]
+    provenance: serde_json::Value,
+}
+
+/// Writes `dir/{id}.json`, `dir/{id}.ply` and `dir/{id}.parts.ply`, each atomically.
+pub fn save_object(model: &ObjectModel, dir: &Path, provenance: serde_json::Value) -> Result<PathBuf, ObjectError> {
+    let mesh = format!("{}.ply", model.id);
+    let parts = format!("{}.parts.ply", model.id);
+    write_ply(&dir.join(&mesh), &model.mesh)?;
+    let mut all = TriMesh::default();
+    model.parts.iter().flat_map(|p| p.components()).for_each(|p| all.append(&p));
+    write_ply(&dir.join(&parts), &all)?;
+    let file = ObjectFile {
+        format: OBJECT_FORMAT.into(),
+        version: 1,
+        id: model.id.clone(),
+        category: model.category,
+        mass: model.mass,
+        friction: model.friction,
+        mesh,
+        parts,
+        provenance,
+    };
+    let path = dir.join(format!("{}.json", model.id));
+    let mut bytes = serde_json::to_vec_pretty(&file).expect("object file serialises");
+    bytes.push(b'\n');
+    crate::io::write_atomic(&path, &bytes)
+        .map_err(|e| ObjectError::Mesh(MeshError::Io { path: path.clone(), source: e }))?;
+    Ok(path)
+}
+
+/// Reads an object file and its meshes.
+pub fn load_object(path: &Path) -> Result<ObjectModel, ObjectError> {
+    let fmt = |field: &str, reason: String| {
+        ObjectError::Mesh(MeshError::Format { path: path.to_path_buf(), field: field.into(), reason })
+    };
+    let bytes = std::fs::read(path).map_err(|e| ObjectError::Mesh(MeshError::Io { path: path.into(), source: e }))?;
+    let file: ObjectFile = serde_json::from_slice(&bytes).map_err(|e| fmt("(json)", e.to_string()))?;
+    if file.format != OBJECT_FORMAT || file.version != 1 {
+        return Err(fmt(
+            "format",
+            format!("expected {OBJECT_FORMAT:?} version 1, found {:?} {}", file.format, file.version),
+        ));
+    }
+    for (name, v) in [("mass", file.mass), ("friction", file.friction)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(fmt(name, format!("value {v} must be finite and positive")));
+        }
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    Ok(ObjectModel {
+        id: file.id,
+        category: file.category,
+        mesh: read_ply(&dir.join(&file.mesh))?,
+        parts: read_ply(&dir.join(&file.parts))?.components(),
+        mass: file.mass,
+        friction: file.friction,
+    })
+}
