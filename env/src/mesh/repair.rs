@@ -19,7 +19,8 @@ pub struct RepairParams {
     pub min_component_fraction: Real,
     /// Holes with more boundary edges than this are not filled (default 200, range 3-).
     pub max_hole_edges: usize,
-    /// Holes with a longer perimeter than this are not filled (fraction of the diagonal; default 0.15, range 0-).
+    /// Holes of more than three edges with a longer perimeter than this are not filled
+    /// (fraction of the diagonal; default 0.15, range 0-). A three-edge hole is always filled.
     pub max_hole_perimeter: Real,
 }
 
@@ -452,7 +453,8 @@ fn fill_holes(m: &mut TriMesh, max_edges: usize, max_perimeter: Real, report: &m
         };
         let p = |v: u32| m.vertices[v as usize];
         let perimeter: Real = (0..ring.len()).map(|i| (p(ring[(i + 1) % ring.len()]) - p(ring[i])).norm()).sum();
-        if !closed || ring.len() > max_edges || perimeter > max_perimeter {
+        // A hole of three edges has exactly one filling, the missing triangle, whatever its size.
+        if !closed || ring.len() > max_edges || (perimeter > max_perimeter && ring.len() > 3) {
             unfilled.push((ring.len(), perimeter));
             continue;
         }

@@ -151,8 +151,10 @@ fn load_scene_cached(path: &Path, cache: &mut HashMap<PathBuf, Arc<ObjectModel>>
     if !(hx > 0.0 && hy > 0.0 && hx.is_finite() && hy.is_finite()) {
         return Err(fmt("table.half_extents", format!("{:?} must be positive", file.table.half_extents)));
     }
-    let mut objects = Vec::with_capacity(file.objects.len());
-    for (i, e) in file.objects.into_iter().enumerate() {
+    // Validate every field before touching any mesh, so a bad value is reported as itself
+    // rather than as a missing file further down.
+    let mut poses = Vec::with_capacity(file.objects.len());
+    for (i, e) in file.objects.iter().enumerate() {
         let field = |f: &str| format!("objects[{i}].{f}");
         for (name, v) in [("mass", e.mass), ("friction", e.friction)] {
             if !(v.is_finite() && v > 0.0) {
@@ -168,15 +170,15 @@ fn load_scene_cached(path: &Path, cache: &mut HashMap<PathBuf, Arc<ObjectModel>>
                 format!("position {:?}, quaternion {:?} (norm {qn})", [x, y, z], [qx, qy, qz, qw]),
             ));
         }
-        let pose = Isometry3::from_parts(
-            Translation3::new(x, y, z),
-            // Files hold rounded unit quaternions; keep them bit-exact rather than renormalising.
-            if (qn - 1.0).abs() < 1e-6 {
-                UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(qw, qx, qy, qz))
-            } else {
-                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(qw, qx, qy, qz))
-            },
-        );
+        let q = nalgebra::Quaternion::new(qw, qx, qy, qz);
+        // Files hold rounded unit quaternions; keep them bit-exact rather than renormalising.
+        let rotation =
+            if (qn - 1.0).abs() < 1e-6 { UnitQuaternion::new_unchecked(q) } else { UnitQuaternion::from_quaternion(q) };
+        poses.push(Isometry3::from_parts(Translation3::new(x, y, z), rotation));
+    }
+    let mut objects = Vec::with_capacity(file.objects.len());
+    for (i, (e, pose)) in file.objects.into_iter().zip(poses).enumerate() {
+        let field = |f: &str| format!("objects[{i}].{f}");
         let mesh_path = dir.join(&e.mesh);
         let model = match cache.get(&mesh_path) {
             Some(m) => m.clone(),
