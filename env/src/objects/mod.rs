@@ -9,7 +9,7 @@ pub use self::error::ObjectError;
 pub use self::model::ObjectModel;
 pub use self::object_set::{ObjectSet, ObjectSetParams, Split};
 pub use self::recipe::{ObjectRecipe, Shape};
-pub use self::shapes::CanShape;
+pub use self::shapes::{BottleShape, BowlShape, CanShape, MugShape};
 
 mod category;
 mod error;
@@ -18,3 +18,4 @@ mod object_set;
 mod recipe;
 mod revolve;
 mod shapes;
+mod tube;

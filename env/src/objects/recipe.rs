@@ -2,37 +2,50 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::shapes::Build;
-use super::{CanShape, Category, ObjectError, ObjectModel};
+use super::{BottleShape, BowlShape, CanShape, Category, MugShape, ObjectError, ObjectModel};
 use crate::math::Real;
 
 /// The parameters of one procedural shape, tagged by category.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "category", rename_all = "lowercase")]
 pub enum Shape {
+    /// A bottle.
+    Bottle(BottleShape),
+    /// A bowl.
+    Bowl(BowlShape),
     /// A can.
     Can(CanShape),
+    /// A mug.
+    Mug(MugShape),
 }
 
 impl Shape {
     /// Samples a shape of `category` from the ranges of real household objects.
     pub fn sample(category: Category, rng: &mut impl Rng) -> Shape {
         match category {
+            Category::Bottle => Shape::Bottle(BottleShape::sample(rng)),
+            Category::Bowl => Shape::Bowl(BowlShape::sample(rng)),
             Category::Can => Shape::Can(CanShape::sample(rng)),
-            // Until the other generators land, every category is a can.
-            _ => Shape::Can(CanShape::sample(rng)),
+            Category::Mug => Shape::Mug(MugShape::sample(rng)),
         }
     }
 
     /// The category of this shape.
     pub fn category(&self) -> Category {
         match self {
+            Shape::Bottle(_) => Category::Bottle,
+            Shape::Bowl(_) => Category::Bowl,
             Shape::Can(_) => Category::Can,
+            Shape::Mug(_) => Category::Mug,
         }
     }
 
     fn builder(&self) -> &dyn Build {
         match self {
+            Shape::Bottle(s) => s,
+            Shape::Bowl(s) => s,
             Shape::Can(s) => s,
+            Shape::Mug(s) => s,
         }
     }
 }

@@ -1,8 +1,14 @@
 //! Shape parameters of each category, their sampling ranges and their mesh builders.
 
+pub use self::bottle::BottleShape;
+pub use self::bowl::BowlShape;
 pub use self::can::CanShape;
+pub use self::mug::MugShape;
 
+mod bottle;
+mod bowl;
 mod can;
+mod mug;
 
 use crate::mesh::TriMesh;
 
