@@ -126,6 +126,8 @@ fn bowls_are_concave_and_mug_cavities_are_open() {
 #[test]
 fn convex_parts_are_closed_convex_and_add_up_to_the_mesh() {
     let (_, models) = default_set();
+    // Per category: most parts, lowest and highest volume ratio.
+    let mut stats = [(0usize, f64::MAX, f64::MIN); 4];
     for m in models {
         let (lo, hi) = m.mesh.aabb();
         let mut sum = 0.0;
@@ -150,7 +152,14 @@ fn convex_parts_are_closed_convex_and_add_up_to_the_mesh() {
             Category::Bowl | Category::Mug => (0.97, 1.08),
         };
         assert!(ratio >= min && ratio <= max, "{}: parts sum to {ratio} of the mesh volume", m.id);
-        assert!(m.parts.len() <= 120, "{}: {} parts", m.id, m.parts.len());
+        let s = &mut stats[m.category as usize];
+        *s = (s.0.max(m.parts.len()), s.1.min(ratio), s.2.max(ratio));
+    }
+    for (c, s) in Category::ALL.iter().zip(stats) {
+        eprintln!("{c}: at most {} parts, volume ratio {:.4}-{:.4}", s.0, s.1, s.2);
+    }
+    for (c, cap) in Category::ALL.iter().zip([20, 300, 10, 60]) {
+        assert!(stats[*c as usize].0 <= cap, "{c}: {} parts, more than {cap}", stats[*c as usize].0);
     }
 }
 

@@ -83,8 +83,12 @@ impl BottleShape {
 impl Build for BottleShape {
     fn build(&self) -> (TriMesh, Vec<TriMesh>) {
         let (lower, cap) = (self.lower_outline(), self.cap_outline());
-        let profile: Vec<(Real, Real)> =
-            [(0.0, 0.0)].into_iter().chain(lower.iter().copied()).chain(cap.iter().copied()).chain([(0.0, self.height)]).collect();
+        let profile: Vec<(Real, Real)> = [(0.0, 0.0)]
+            .into_iter()
+            .chain(lower.iter().copied())
+            .chain(cap.iter().copied())
+            .chain([(0.0, self.height)])
+            .collect();
         let mesh = revolve(&profile, SEGMENTS);
         // The lip is a step in r(z), so neck and cap are decomposed on their own.
         let mut parts = revolve_parts(&lower, SEGMENTS, 1e-3);

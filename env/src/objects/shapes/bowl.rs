@@ -14,7 +14,7 @@ pub struct BowlShape {
     pub radius: Real,
     /// Overall height, m (range 0.55-0.9 × `radius`).
     pub height: Real,
-    /// Wall thickness, m (range 0.0025-0.006).
+    /// Wall thickness, m (range 0.0025-0.006; larger bowls have thicker walls).
     pub wall: Real,
     /// Outer radius of the foot ring, m (range 0.35-0.55 × `radius`).
     pub foot_radius: Real,
@@ -27,20 +27,22 @@ pub struct BowlShape {
 }
 
 /// Angular resolution of revolved bowls.
-const SEGMENTS: usize = 48;
+const SEGMENTS: usize = 40;
 /// Profile samples along the shell from the bottom centre to the rim.
-const SHELL_STEPS: usize = 16;
+const SHELL_STEPS: usize = 8;
 /// Segments of a rounded rim's half circle.
 const RIM_STEPS: usize = 6;
-/// Relative hull overshoot allowed per convex piece.
-const PART_TOLERANCE: Real = 0.04;
+/// Relative hull overshoot allowed per convex piece: a thin shell needs one piece per facet of
+/// its inner face where the chords cut deeper, so this trades piece count against accuracy.
+const PART_TOLERANCE: Real = 0.06;
 
 impl BowlShape {
     /// Samples the ranges of real household bowls.
     pub fn sample(rng: &mut impl Rng) -> Self {
         let radius = rng.random_range(0.05..0.11);
         let height = radius * rng.random_range(0.55..0.9);
-        let wall = rng.random_range(0.0025..0.006);
+        // Large bowls are thicker, like real ones; it also keeps their convex pieces few.
+        let wall = rng.random_range(0.0025..0.004) + (radius - 0.05) / 0.06 * 0.002;
         let foot_height = rng.random_range(0.002..0.008f64).min(0.3 * height - wall);
         BowlShape {
             radius,
@@ -125,7 +127,12 @@ impl Build for BowlShape {
         let shell_outer: Vec<(Real, Real)> = outer.iter().copied().chain(rim_outer).collect();
         let shell_inner: Vec<(Real, Real)> = inner.iter().copied().chain(rim_inner).collect();
         let mut parts = wall_parts(&shell_outer, &shell_inner, SEGMENTS, PART_TOLERANCE);
-        parts.extend(wall_parts(&[(rf, 0.0), outer[foot + 1]], &[(rf - rw, 0.0), outer[foot]], SEGMENTS, PART_TOLERANCE));
+        parts.extend(wall_parts(
+            &[(rf, 0.0), outer[foot + 1]],
+            &[(rf - rw, 0.0), outer[foot]],
+            SEGMENTS,
+            PART_TOLERANCE,
+        ));
         (mesh, parts)
     }
 }

@@ -174,13 +174,13 @@ impl Build for MugShape {
         rings.push(bottom_loop.clone());
         ring_points.push(bottom_loop.iter().map(|&i| mesh.vertices[i as usize]).collect());
         // The tube must cross each shared loop edge against the body's direction.
-        let body_runs_forward = mesh.triangles.iter().any(|tri| {
-            (0..3).any(|k| tri[k] == top_loop[0] && tri[(k + 1) % 3] == top_loop[1])
-        });
+        let body_runs_forward =
+            mesh.triangles.iter().any(|tri| (0..3).any(|k| tri[k] == top_loop[0] && tri[(k + 1) % 3] == top_loop[1]));
         mesh.triangles.extend(loft(&rings, body_runs_forward));
 
         let (rim_outer, rim_inner) = rim_pairs(&rim);
-        let outer: Vec<(Real, Real)> = [(r - BEVEL, 0.0), (r, BEVEL), (r, self.rim_base())].into_iter().chain(rim_outer).collect();
+        let outer: Vec<(Real, Real)> =
+            [(r - BEVEL, 0.0), (r, BEVEL), (r, self.rim_base())].into_iter().chain(rim_outer).collect();
         let inner: Vec<(Real, Real)> =
             [(r - t, 0.0), (r - t, BEVEL), (r - t, self.rim_base())].into_iter().chain(rim_inner).collect();
         let mut parts = wall_parts(&outer, &inner, SEGMENTS, PART_TOLERANCE);
