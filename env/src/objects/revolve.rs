@@ -5,6 +5,9 @@ use std::f64::consts::TAU;
 use crate::math::{Isometry3, Point3, Real, Vector3};
 use crate::mesh::TriMesh;
 
+/// A profile in the `(r, z)` half plane: points at radius r from the z axis and height z, m.
+pub(crate) type Profile = Vec<(Real, Real)>;
+
 /// Vertex `j` of a ring of `segments` vertices with radius `r` at height `z`, as [`revolve`] lays it out.
 pub(crate) fn ring_point(r: Real, z: Real, j: usize, segments: usize) -> Point3 {
     let a = TAU * j as Real / segments as Real;
@@ -161,7 +164,7 @@ pub(crate) fn wall_parts(
     for (lo, hi, single) in runs {
         let (m, sector) = (1..=segments)
             .rev()
-            .filter(|m| segments % m == 0 && *m > 1)
+            .filter(|m| segments.is_multiple_of(*m) && *m > 1)
             .map(|m| (m, convex_hull(&sector_points(lo, hi, m))))
             .find(|(m, hull)| hull.volume() <= true_volume(lo, hi, *m) * (1.0 + tolerance))
             .unwrap_or((1, single));
@@ -193,7 +196,7 @@ pub(crate) fn rim_profile(r_outer: Real, thickness: Real, z: Real, steps: usize)
 /// The rim as paired outer and inner wall points for [`wall_parts`], without the rim's two end
 /// points (which end the walls' own lists): the outer half of the arc, and the inner half in
 /// the same upward order, meeting at the top.
-pub(crate) fn rim_pairs(rim: &[(Real, Real)]) -> (Vec<(Real, Real)>, Vec<(Real, Real)>) {
+pub(crate) fn rim_pairs(rim: &[(Real, Real)]) -> (Profile, Profile) {
     let k = rim.len() - 1;
     if k <= 1 {
         return (Vec::new(), Vec::new());

@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 use super::Build;
 use crate::math::Real;
 use crate::mesh::TriMesh;
-use crate::objects::revolve::{revolve, rim_pairs, rim_profile, wall_parts};
+use crate::objects::revolve::{Profile, revolve, rim_pairs, rim_profile, wall_parts};
 
 /// A thin-walled bowl: a half-ellipsoidal shell of constant thickness on a foot ring, with the
 /// bottom centre recessed inside the foot.
@@ -109,7 +109,7 @@ impl BowlShape {
 impl Build for BowlShape {
     fn build(&self) -> (TriMesh, Vec<TriMesh>) {
         let (angles, foot) = self.angles();
-        let (outer, inner): (Vec<(Real, Real)>, Vec<(Real, Real)>) = angles.iter().map(|&t| self.shell(t)).unzip();
+        let (outer, inner): (Profile, Profile) = angles.iter().map(|&t| self.shell(t)).unzip();
         let rim_steps = if self.rounded_rim { RIM_STEPS } else { 1 };
         let rim = rim_profile(self.radius, self.wall, self.rim_base(), rim_steps);
         let (rf, rw) = (self.foot_radius, self.foot_width);
