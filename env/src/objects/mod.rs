@@ -12,7 +12,7 @@ pub use self::model_cache::ModelCache;
 pub use self::object_file::{OBJECT_FORMAT, load_object, save_object};
 pub use self::object_set::{ObjectSet, ObjectSetParams, Split};
 pub use self::recipe::{ObjectRecipe, Shape};
-pub use self::shapes::CanShape;
+pub use self::shapes::{BottleShape, BowlShape, CanShape, MugShape};
 
 mod category;
 mod error;
@@ -24,3 +24,4 @@ mod object_set;
 mod recipe;
 mod revolve;
 mod shapes;
+mod tube;
