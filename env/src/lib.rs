@@ -17,6 +17,7 @@ pub mod math;
 pub mod mesh;
 pub mod objects;
 pub mod scene;
+pub mod sensing;
 pub mod sim;
 
 /// The types most programs need, in one import.

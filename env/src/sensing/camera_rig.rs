@@ -1,0 +1,140 @@
+//! Camera rigs: where the cameras of an observation stand.
+
+use serde::{Deserialize, Serialize};
+
+use super::{Camera, Intrinsics, SensingError};
+use crate::math::{Point3, Real};
+
+/// VGN's workspace edge, m: the side of its TSDF cube.
+pub const VGN_WORKSPACE: Real = 0.30;
+
+/// A set of cameras around the table, every one looking at the table centre (the world origin).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum CameraRig {
+    /// `count` cameras on a horizontal circle, azimuth k·360°/count starting at +x.
+    Ring {
+        /// Number of cameras (≥ 1).
+        count: usize,
+        /// Horizontal distance from the table centre, m (> 0; the shared bench uses 0.6).
+        radius: Real,
+        /// Height above the table top, m (> 0; the shared bench uses 0.5).
+        height: Real,
+    },
+    /// `count` cameras spread evenly on a spherical band (a golden-angle spiral in elevation).
+    Hemisphere {
+        /// Number of cameras (≥ 1).
+        count: usize,
+        /// Distance from the table centre, m (> 0).
+        radius: Real,
+        /// Lowest elevation above the table plane, radians (range 0 to π/2).
+        min_elevation: Real,
+        /// Highest elevation, radians (range `min_elevation` to π/2).
+        max_elevation: Real,
+    },
+    /// GIGA's single fixed side view: distance 2·0.3 m, 60° from the vertical, on the −y side,
+    /// aimed 5 cm above the table centre (VGN's l/3 over a floor 5 cm below the table top).
+    SideView,
+}
+
+impl Default for CameraRig {
+    fn default() -> Self {
+        CameraRig::Ring { count: 6, radius: 0.6, height: 0.5 }
+    }
+}
+
+impl CameraRig {
+    /// The rig's cameras, all with `intrinsics`.
+    pub fn cameras(&self, intrinsics: Intrinsics) -> Result<Vec<Camera>, SensingError> {
+        intrinsics.validate()?;
+        let positive = |field: &'static str, v: Real| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(SensingError::parameter(field, v, "must be finite and > 0"))
+            }
+        };
+        let nonzero = |n: usize| {
+            if n >= 1 { Ok(()) } else { Err(SensingError::parameter("rig.count", n, "must be ≥ 1")) }
+        };
+        let origin = Point3::origin();
+        match *self {
+            CameraRig::Ring { count, radius, height } => {
+                nonzero(count)?;
+                positive("rig.radius", radius)?;
+                positive("rig.height", height)?;
+                (0..count)
+                    .map(|k| {
+                        let a = std::f64::consts::TAU * k as Real / count as Real;
+                        Camera::look_at(intrinsics, Point3::new(radius * a.cos(), radius * a.sin(), height), origin)
+                    })
+                    .collect()
+            }
+            CameraRig::Hemisphere { count, radius, min_elevation, max_elevation } => {
+                nonzero(count)?;
+                positive("rig.radius", radius)?;
+                let half_pi = std::f64::consts::FRAC_PI_2;
+                if !(0.0..=half_pi).contains(&min_elevation) {
+                    return Err(SensingError::parameter("rig.min_elevation", min_elevation, "must be in [0, π/2]"));
+                }
+                if !(min_elevation..=half_pi).contains(&max_elevation) {
+                    return Err(SensingError::parameter(
+                        "rig.max_elevation",
+                        max_elevation,
+                        "must be in [min_elevation, π/2]",
+                    ));
+                }
+                // Equal-area spacing in sin(elevation), golden-angle azimuths: no two cameras align.
+                let (s0, s1) = (min_elevation.sin(), max_elevation.sin());
+                let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+                (0..count)
+                    .map(|k| {
+                        let s = s0 + (s1 - s0) * (k as Real + 0.5) / count as Real;
+                        let (el, az) = (s.asin(), golden * k as Real);
+                        let p = Point3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin()) * radius;
+                        Camera::look_at(intrinsics, p, origin)
+                    })
+                    .collect()
+            }
+            CameraRig::SideView => {
+                let (r, theta) = (2.0 * VGN_WORKSPACE, std::f64::consts::FRAC_PI_3);
+                let target = Point3::new(0.0, 0.0, VGN_WORKSPACE / 3.0 - 0.05);
+                let eye = target + nalgebra::Vector3::new(0.0, -theta.sin(), theta.cos()) * r;
+                Ok(vec![Camera::look_at(intrinsics, eye, target)?])
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn every_rig_camera_sees_the_table_centre() {
+        let rigs = [
+            CameraRig::default(),
+            CameraRig::Hemisphere { count: 7, radius: 0.7, min_elevation: 0.3, max_elevation: 1.5 },
+            CameraRig::SideView,
+        ];
+        for rig in rigs {
+            let cams = rig.cameras(Intrinsics::default()).unwrap();
+            for (i, c) in cams.iter().enumerate() {
+                let (u, v, z) = c.project(&Point3::origin()).unwrap();
+                assert!(
+                    z > 0.1 && (0.0..640.0).contains(&u) && (0.0..480.0).contains(&v),
+                    "{rig:?} cam {i}: {u} {v} {z}"
+                );
+                assert!(c.position().z > 0.0, "{rig:?} cam {i} below the table");
+            }
+        }
+    }
+
+    #[test]
+    fn bad_rig_parameters_are_named() {
+        let e = CameraRig::Ring { count: 0, radius: 0.6, height: 0.5 }.cameras(Intrinsics::default()).unwrap_err();
+        assert!(e.to_string().contains("rig.count = 0"), "{e}");
+        let e = CameraRig::Ring { count: 2, radius: -1.0, height: 0.5 }.cameras(Intrinsics::default()).unwrap_err();
+        assert!(e.to_string().contains("rig.radius = -1"), "{e}");
+    }
+}

@@ -1,0 +1,214 @@
+//! Minimal `.npz` writing and reading: an uncompressed ("stored") zip of `.npy` version 1.0
+//! arrays. Timestamps are fixed (1980-01-01 00:00) and entries keep their insertion order, so
+//! the same arrays always give the same bytes.
+
+use super::SensingError;
+
+/// One array: numpy dtype string (`<f4`, `<u2`, ...), shape, and little-endian C-order bytes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NpyArray {
+    /// numpy `descr`, for example `<f4`.
+    pub descr: String,
+    /// Dimensions; empty for a scalar.
+    pub shape: Vec<usize>,
+    /// Raw element bytes, little-endian, C order.
+    pub data: Vec<u8>,
+}
+
+macro_rules! typed_array {
+    ($from:ident, $to:ident, $t:ty, $descr:literal) => {
+        /// An array of this element type from values and shape.
+        pub fn $from(shape: &[usize], values: &[$t]) -> NpyArray {
+            NpyArray {
+                descr: $descr.into(),
+                shape: shape.to_vec(),
+                data: values.iter().flat_map(|v| v.to_le_bytes()).collect(),
+            }
+        }
+
+        /// The values, if the dtype matches.
+        pub fn $to(&self) -> Option<Vec<$t>> {
+            const N: usize = std::mem::size_of::<$t>();
+            (self.descr == $descr && self.data.len() % N == 0)
+                .then(|| self.data.chunks_exact(N).map(|c| <$t>::from_le_bytes(c.try_into().unwrap())).collect())
+        }
+    };
+}
+
+impl NpyArray {
+    typed_array!(from_f32, to_f32, f32, "<f4");
+    typed_array!(from_f64, to_f64, f64, "<f8");
+    typed_array!(from_u16, to_u16, u16, "<u2");
+    typed_array!(from_i64, to_i64, i64, "<i8");
+
+    /// The `.npy` file bytes (format 1.0, header padded to 64 bytes like numpy's).
+    pub fn to_npy(&self) -> Vec<u8> {
+        let shape = match self.shape.len() {
+            0 => "()".to_string(),
+            1 => format!("({},)", self.shape[0]),
+            _ => format!("({})", self.shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+        };
+        let mut header = format!("{{'descr': '{}', 'fortran_order': False, 'shape': {}, }}", self.descr, shape);
+        while (10 + header.len() + 1) % 64 != 0 {
+            header.push(' ');
+        }
+        header.push('\n');
+        let mut out = b"\x93NUMPY\x01\x00".to_vec();
+        out.extend((header.len() as u16).to_le_bytes());
+        out.extend(header.as_bytes());
+        out.extend(&self.data);
+        out
+    }
+
+    /// Parses `.npy` bytes (format 1.x or 2.x, C order, little-endian or single-byte dtypes).
+    pub fn from_npy(bytes: &[u8]) -> Result<NpyArray, String> {
+        if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+            return Err("not an npy array (bad magic)".into());
+        }
+        let (len, start) = match bytes[6] {
+            1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+            2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize, 12),
+            v => return Err(format!("npy version {v} not supported")),
+        };
+        let header = std::str::from_utf8(bytes.get(start..start + len).ok_or("truncated npy header")?)
+            .map_err(|_| "npy header is not text")?;
+        let field = |key: &str| -> Result<&str, String> {
+            let at = header.find(&format!("'{key}':")).ok_or(format!("npy header lacks '{key}'"))? + key.len() + 3;
+            Ok(header[at..].trim_start())
+        };
+        let descr = field("descr")?.trim_start_matches('\'').split('\'').next().unwrap_or_default().to_string();
+        if field("fortran_order")?.starts_with("True") {
+            return Err("Fortran-order arrays are not supported".into());
+        }
+        let shape_text = field("shape")?;
+        let inner = shape_text.trim_start_matches('(').split(')').next().unwrap_or_default();
+        let shape = inner
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .map(|s| s.parse::<usize>().map_err(|_| format!("bad npy shape entry {s:?}")))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(NpyArray { descr, shape, data: bytes[start + len..].to_vec() })
+    }
+}
+
+/// CRC-32 (IEEE, as zip uses).
+fn crc32(bytes: &[u8]) -> u32 {
+    static TABLE: std::sync::OnceLock<[u32; 256]> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        std::array::from_fn(|i| (0..8).fold(i as u32, |c, _| if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 }))
+    });
+    !bytes.iter().fold(!0u32, |c, &b| table[((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8))
+}
+
+/// 1980-01-01 in MS-DOS date format: the earliest zip date, used for every entry.
+const DOS_DATE: u16 = (1 << 5) | 1;
+
+/// The `.npz` bytes of named arrays (each stored as `name.npy`), in the given order.
+pub fn npz_bytes(arrays: &[(&str, NpyArray)]) -> Result<Vec<u8>, SensingError> {
+    let too_big = |what: &str| SensingError::Npz {
+        path: "<memory>".into(),
+        reason: format!("{what} exceeds 4 GiB (zip64 is not written)"),
+    };
+    let mut out = Vec::new();
+    let mut central = Vec::new();
+    for (name, array) in arrays {
+        let file = format!("{name}.npy");
+        let data = array.to_npy();
+        let size = u32::try_from(data.len()).map_err(|_| too_big(&file))?;
+        let offset = u32::try_from(out.len()).map_err(|_| too_big("archive"))?;
+        let crc = crc32(&data);
+        let common = |v: &mut Vec<u8>| {
+            v.extend(20u16.to_le_bytes()); // version needed: 2.0
+            v.extend(0u16.to_le_bytes()); // flags
+            v.extend(0u16.to_le_bytes()); // method: stored
+            v.extend(0u16.to_le_bytes()); // time 00:00
+            v.extend(DOS_DATE.to_le_bytes());
+            v.extend(crc.to_le_bytes());
+            v.extend(size.to_le_bytes());
+            v.extend(size.to_le_bytes());
+            v.extend((file.len() as u16).to_le_bytes());
+            v.extend(0u16.to_le_bytes()); // extra length
+        };
+        out.extend(0x0403_4b50u32.to_le_bytes());
+        common(&mut out);
+        out.extend(file.as_bytes());
+        out.extend(&data);
+        central.extend(0x0201_4b50u32.to_le_bytes());
+        central.extend(20u16.to_le_bytes()); // made by: 2.0, MS-DOS
+        common(&mut central);
+        central.extend([0u8; 10]); // comment length, disk, internal and external attributes
+        central.extend(offset.to_le_bytes());
+        central.extend(file.as_bytes());
+    }
+    let cd_offset = u32::try_from(out.len()).map_err(|_| too_big("archive"))?;
+    let n = arrays.len() as u16;
+    out.extend(&central);
+    out.extend(0x0605_4b50u32.to_le_bytes());
+    out.extend([0u8; 4]);
+    out.extend(n.to_le_bytes());
+    out.extend(n.to_le_bytes());
+    out.extend((central.len() as u32).to_le_bytes());
+    out.extend(cd_offset.to_le_bytes());
+    out.extend(0u16.to_le_bytes());
+    Ok(out)
+}
+
+/// The arrays of `.npz` bytes (stored entries only, as numpy's `savez` writes), by name without
+/// `.npy`, in archive order.
+pub fn parse_npz(bytes: &[u8]) -> Result<Vec<(String, NpyArray)>, String> {
+    let u16_at = |i: usize| bytes.get(i..i + 2).map(|b| u16::from_le_bytes([b[0], b[1]])).ok_or("truncated zip");
+    let u32_at =
+        |i: usize| bytes.get(i..i + 4).map(|b| u32::from_le_bytes(b.try_into().unwrap())).ok_or("truncated zip");
+    let eocd = (0..=bytes.len().saturating_sub(22))
+        .rev()
+        .find(|&i| bytes[i..].starts_with(&0x0605_4b50u32.to_le_bytes()))
+        .ok_or("no zip end record")?;
+    let count = u16_at(eocd + 10)? as usize;
+    let mut at = u32_at(eocd + 16)? as usize;
+    let mut arrays = Vec::with_capacity(count);
+    for _ in 0..count {
+        if u32_at(at)? != 0x0201_4b50 {
+            return Err("bad zip central directory".into());
+        }
+        let method = u16_at(at + 10)?;
+        let size = u32_at(at + 20)? as usize;
+        let (name_len, extra_len, comment_len) =
+            (u16_at(at + 28)? as usize, u16_at(at + 30)? as usize, u16_at(at + 32)? as usize);
+        let local = u32_at(at + 42)? as usize;
+        let name = String::from_utf8_lossy(bytes.get(at + 46..at + 46 + name_len).ok_or("truncated zip")?).into_owned();
+        if method != 0 {
+            return Err(format!("entry {name} is compressed (method {method}); only stored entries are read"));
+        }
+        if size == u32::MAX as usize {
+            return Err(format!("entry {name} uses zip64 sizes, which are not read"));
+        }
+        let data_at = local + 30 + u16_at(local + 26)? as usize + u16_at(local + 28)? as usize;
+        let data = bytes.get(data_at..data_at + size).ok_or("truncated zip entry")?;
+        let array = NpyArray::from_npy(data).map_err(|e| format!("{name}: {e}"))?;
+        arrays.push((name.trim_end_matches(".npy").to_string(), array));
+        at += 46 + name_len + extra_len + comment_len;
+    }
+    Ok(arrays)
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn crc_and_npy_header_match_the_formats() {
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        let a = NpyArray::from_f32(&[2, 3], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        let npy = a.to_npy();
+        assert_eq!((npy.len() - 24) % 64, 0, "header must pad to 64 bytes");
+        assert!(
+            std::str::from_utf8(&npy[10..74])
+                .unwrap()
+                .starts_with("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }")
+        );
+        assert_eq!(NpyArray::from_npy(&npy).unwrap(), a);
+        let s = NpyArray::from_i64(&[], &[7]);
+        assert_eq!(NpyArray::from_npy(&s.to_npy()).unwrap().shape, Vec::<usize>::new());
+    }
+}

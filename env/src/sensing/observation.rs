@@ -1,0 +1,243 @@
+//! Observing a scene: posed depth images and instance masks from a camera rig, with noise, and
+//! their `.npz` file.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::npz::{NpyArray, npz_bytes, parse_npz};
+use super::{
+    Camera, CameraRig, Intrinsics, NoiseModel, PointCloud, Renderer, SensingError, Tsdf, TsdfParams, apply_noise,
+    fuse_views, remove_statistical_outliers, split_by_instance, view_seed,
+};
+use crate::math::{Isometry3, Point3};
+use crate::scene::Scene;
+
+/// Version of the observation `.npz` layout, stored as its `format_version` entry.
+pub const OBSERVATION_FORMAT_VERSION: i64 = 1;
+
+/// How to observe a scene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObserveParams {
+    /// Where the cameras stand (default: a ring of 6 at radius 0.6 m, height 0.5 m).
+    pub rig: CameraRig,
+    /// Intrinsics of every rig camera (default 640 × 480, fx = fy = 580).
+    pub intrinsics: Intrinsics,
+    /// Explicit cameras; when non-empty they replace the rig (default empty).
+    pub cameras: Vec<Camera>,
+    /// Depth noise (default none).
+    pub noise: NoiseModel,
+    /// Noise strength: 0 = none, 1 = the reference model (default 1, range 0-10).
+    pub level: f64,
+    /// Seed of the noise; view k uses [`view_seed`]`(seed, k)` (default 0).
+    pub seed: u64,
+}
+
+impl Default for ObserveParams {
+    fn default() -> Self {
+        ObserveParams {
+            rig: CameraRig::default(),
+            intrinsics: Intrinsics::default(),
+            cameras: Vec::new(),
+            noise: NoiseModel::None,
+            level: 1.0,
+            seed: 0,
+        }
+    }
+}
+
+/// Posed depth images and instance masks of one scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Observation {
+    /// One camera per view.
+    pub cameras: Vec<Camera>,
+    /// Per view, row-major z-depth, m; 0 = no measurement (nothing hit, or a noise hole).
+    pub depth: Vec<Vec<f32>>,
+    /// Per view, row-major instance ids ([`super::BACKGROUND_ID`], [`super::TABLE_ID`], object
+    /// index + 1). These are the exact rendered masks; noise holes do not change them.
+    pub masks: Vec<Vec<u16>>,
+}
+
+/// Checks that `camera` (number `index`) is usable on `scene`: it must see the table centre and
+/// must not sit inside an object.
+pub fn check_camera(renderer: &Renderer, camera: &Camera, index: usize) -> Result<(), SensingError> {
+    camera.validate(index)?;
+    let k = camera.intrinsics;
+    let centre = camera.extrinsics.inverse_transform_point(&Point3::origin());
+    let visible = camera.project(&Point3::origin()).is_some_and(|(u, v, _)| {
+        (-0.5..k.width as f64 - 0.5).contains(&u) && (-0.5..k.height as f64 - 0.5).contains(&v)
+    });
+    if !visible {
+        return Err(SensingError::LookingAway { camera: index, centre: [centre.x, centre.y, centre.z] });
+    }
+    if let Some(object) = renderer.object_containing(&camera.position()) {
+        let p = camera.position();
+        return Err(SensingError::CameraInsideObject {
+            camera: index,
+            position: [p.x, p.y, p.z],
+            object,
+            instance: object as u16 + 1,
+        });
+    }
+    Ok(())
+}
+
+/// Renders every camera of `params` on `scene` and adds the noise; views render in parallel rows.
+pub fn observe_scene(scene: &Scene, params: &ObserveParams) -> Result<Observation, SensingError> {
+    let cameras =
+        if params.cameras.is_empty() { params.rig.cameras(params.intrinsics)? } else { params.cameras.clone() };
+    let renderer = Renderer::new(scene)?;
+    let mut obs = Observation { cameras: Vec::new(), depth: Vec::new(), masks: Vec::new() };
+    for (i, cam) in cameras.iter().enumerate() {
+        check_camera(&renderer, cam, i)?;
+        let view = renderer.render(cam)?;
+        let depth =
+            apply_noise(&view.depth, view.width, view.height, &params.noise, params.level, view_seed(params.seed, i))?;
+        obs.cameras.push(*cam);
+        obs.depth.push(depth);
+        obs.masks.push(view.mask);
+    }
+    Ok(obs)
+}
+
+/// Knobs of per-object cloud extraction.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObjectCloudParams {
+    /// Voxel edge of the down-sampling before filtering, m; 0 = none (default 0, ≥ 0).
+    pub voxel: f64,
+    /// Neighbours of the statistical outlier test; 0 = no filtering (default 20).
+    pub nb_neighbors: usize,
+    /// Standard deviations above the mean neighbour distance that still count as inliers (default 2.0, > 0).
+    pub std_ratio: f64,
+}
+
+impl Default for ObjectCloudParams {
+    fn default() -> Self {
+        ObjectCloudParams { voxel: 0.0, nb_neighbors: 20, std_ratio: 2.0 }
+    }
+}
+
+impl Observation {
+    /// Number of views.
+    pub fn views(&self) -> usize {
+        self.cameras.len()
+    }
+
+    /// All views fused into world points, with their mask ids.
+    pub fn fused_cloud(&self) -> Result<(Vec<Point3>, Vec<u16>), SensingError> {
+        fuse_views(&self.depth, &self.masks, &self.cameras)
+    }
+
+    /// One fused, filtered world-frame cloud per object (entry i is instance id i + 1); objects
+    /// no view saw get empty clouds.
+    pub fn object_clouds(&self, objects: usize, params: &ObjectCloudParams) -> Result<Vec<PointCloud>, SensingError> {
+        let (pts, ids) = self.fused_cloud()?;
+        split_by_instance(&pts, &ids, objects)
+            .into_iter()
+            .map(|cloud| {
+                let cloud = if params.voxel > 0.0 { cloud.voxel_down_sample(params.voxel)? } else { cloud };
+                if params.nb_neighbors == 0 {
+                    return Ok(cloud);
+                }
+                Ok(cloud.select(&remove_statistical_outliers(&cloud.points, params.nb_neighbors, params.std_ratio)?))
+            })
+            .collect()
+    }
+
+    /// Fuses every view into a TSDF volume.
+    pub fn tsdf(&self, params: &TsdfParams) -> Result<Tsdf, SensingError> {
+        let mut tsdf = Tsdf::new(params.clone())?;
+        for (d, c) in self.depth.iter().zip(&self.cameras) {
+            tsdf.integrate(d, c)?;
+        }
+        Ok(tsdf)
+    }
+
+    /// The `.npz` bytes: `depth` (K,H,W) float32, `masks` (K,H,W) uint16, `intrinsics` (K,3,3)
+    /// and `extrinsics` (K,4,4, camera-to-world) float64, `format_version` int64. All views must
+    /// share one image size.
+    pub fn to_npz_bytes(&self) -> Result<Vec<u8>, SensingError> {
+        let k = self.views();
+        let (w, h) = self.cameras.first().map_or((0, 0), |c| (c.intrinsics.width, c.intrinsics.height));
+        for (i, c) in self.cameras.iter().enumerate() {
+            if (c.intrinsics.width, c.intrinsics.height) != (w, h) {
+                return Err(SensingError::parameter("cameras", i, "all views of an npz must share one image size"));
+            }
+            for (what, len) in [("depth", self.depth.get(i).map(Vec::len)), ("masks", self.masks.get(i).map(Vec::len))]
+            {
+                if len != Some(w * h) {
+                    return Err(SensingError::Shape {
+                        what: format!("{what}[{i}]"),
+                        expected: w * h,
+                        got: len.unwrap_or(0),
+                    });
+                }
+            }
+        }
+        let depth: Vec<f32> = self.depth.concat();
+        let masks: Vec<u16> = self.masks.concat();
+        let intr: Vec<f64> = self.cameras.iter().flat_map(|c| c.intrinsics.matrix().into_iter().flatten()).collect();
+        let extr: Vec<f64> = self.cameras.iter().flat_map(|c| c.extrinsic_matrix().into_iter().flatten()).collect();
+        npz_bytes(&[
+            ("format_version", NpyArray::from_i64(&[], &[OBSERVATION_FORMAT_VERSION])),
+            ("depth", NpyArray::from_f32(&[k, h, w], &depth)),
+            ("masks", NpyArray::from_u16(&[k, h, w], &masks)),
+            ("intrinsics", NpyArray::from_f64(&[k, 3, 3], &intr)),
+            ("extrinsics", NpyArray::from_f64(&[k, 4, 4], &extr)),
+        ])
+    }
+
+    /// Writes [`Self::to_npz_bytes`] to `path` atomically.
+    pub fn write_npz(&self, path: &Path) -> Result<(), SensingError> {
+        let bytes = self.to_npz_bytes().map_err(|e| match e {
+            SensingError::Npz { reason, .. } => SensingError::Npz { path: path.display().to_string(), reason },
+            e => e,
+        })?;
+        crate::io::write_atomic(path, &bytes).map_err(|e| SensingError::io(path, e))
+    }
+
+    /// Reads a file written by [`Self::write_npz`].
+    pub fn read_npz(path: &Path) -> Result<Observation, SensingError> {
+        let err = |reason: String| SensingError::Npz { path: path.display().to_string(), reason };
+        let bytes = std::fs::read(path).map_err(|e| SensingError::io(path, e))?;
+        let arrays = parse_npz(&bytes).map_err(err)?;
+        let get = |name: &str| {
+            arrays.iter().find(|(n, _)| n == name).map(|(_, a)| a).ok_or_else(|| err(format!("no array '{name}'")))
+        };
+        let version = get("format_version")?.to_i64().and_then(|v| v.first().copied());
+        if version != Some(OBSERVATION_FORMAT_VERSION) {
+            return Err(err(format!("format_version {version:?}, this build reads {OBSERVATION_FORMAT_VERSION}")));
+        }
+        let depth = get("depth")?;
+        let &[k, h, w] = depth.shape.as_slice() else {
+            return Err(err(format!("depth has shape {:?}, not (K,H,W)", depth.shape)));
+        };
+        let typed = |name: &str, a: Option<Vec<f64>>, n: usize| {
+            a.filter(|v| v.len() == n).ok_or_else(|| err(format!("{name}: wrong dtype or size")))
+        };
+        let dv =
+            depth.to_f32().filter(|v| v.len() == k * h * w).ok_or_else(|| err("depth: wrong dtype or size".into()))?;
+        let mv = get("masks")?
+            .to_u16()
+            .filter(|v| v.len() == k * h * w)
+            .ok_or_else(|| err("masks: wrong dtype or size".into()))?;
+        let iv = typed("intrinsics", get("intrinsics")?.to_f64(), k * 9)?;
+        let ev = typed("extrinsics", get("extrinsics")?.to_f64(), k * 16)?;
+        let n = h * w;
+        let mut obs = Observation { cameras: Vec::new(), depth: Vec::new(), masks: Vec::new() };
+        for i in 0..k {
+            let kk = &iv[9 * i..9 * i + 9];
+            let intrinsics = Intrinsics { width: w, height: h, fx: kk[0], fy: kk[4], cx: kk[2], cy: kk[5] };
+            let m = nalgebra::Matrix4::from_row_slice(&ev[16 * i..16 * i + 16]);
+            let rot = nalgebra::Rotation3::from_matrix(&m.fixed_view::<3, 3>(0, 0).into_owned());
+            let extrinsics = Isometry3::from_parts(
+                nalgebra::Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
+                nalgebra::UnitQuaternion::from_rotation_matrix(&rot),
+            );
+            obs.cameras.push(Camera { intrinsics, extrinsics });
+            obs.depth.push(dv[i * n..(i + 1) * n].to_vec());
+            obs.masks.push(mv[i * n..(i + 1) * n].to_vec());
+        }
+        Ok(obs)
+    }
+}

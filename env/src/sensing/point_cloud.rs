@@ -1,0 +1,158 @@
+//! Point clouds: back-projection of depth views, fusion in the world frame, per-object
+//! extraction by mask, and voxel down-sampling.
+
+use rayon::prelude::*;
+
+use super::{Camera, SensingError, TABLE_ID};
+use crate::math::{Point3, Real, Vector3};
+
+/// A set of world points with optional normals.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PointCloud {
+    /// Points, m.
+    pub points: Vec<Point3>,
+    /// Unit normals, one per point, or empty when not estimated.
+    pub normals: Vec<Vector3>,
+}
+
+impl PointCloud {
+    /// A cloud of `points` without normals.
+    pub fn from_points(points: Vec<Point3>) -> Self {
+        PointCloud { points, normals: Vec::new() }
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// True when there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// The points (and normals) at `indices`, in that order.
+    pub fn select(&self, indices: &[usize]) -> PointCloud {
+        PointCloud {
+            points: indices.iter().map(|&i| self.points[i]).collect(),
+            normals: if self.normals.is_empty() {
+                Vec::new()
+            } else {
+                indices.iter().map(|&i| self.normals[i]).collect()
+            },
+        }
+    }
+
+    /// Mean of the points, or `None` for an empty cloud.
+    pub fn centroid(&self) -> Option<Point3> {
+        (!self.is_empty())
+            .then(|| Point3::from(self.points.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / self.len() as Real))
+    }
+
+    /// Open3D's `voxel_down_sample`: voxels of edge `voxel` (m, > 0) anchored half a voxel below
+    /// the cloud's minimum corner; each occupied voxel becomes the mean of its points (normals
+    /// averaged and renormalised). Output is ordered by voxel (z, then y, then x), not hashed.
+    pub fn voxel_down_sample(&self, voxel: Real) -> Result<PointCloud, SensingError> {
+        if !(voxel.is_finite() && voxel > 0.0) {
+            return Err(SensingError::parameter("voxel", voxel, "must be finite and > 0"));
+        }
+        if self.is_empty() {
+            return Ok(PointCloud::default());
+        }
+        let mut lo = self.points[0];
+        for p in &self.points {
+            lo = lo.inf(p);
+        }
+        let lo = lo - Vector3::repeat(voxel * 0.5);
+        let mut keyed: Vec<([i64; 3], usize)> = self
+            .points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let r = (p - lo) / voxel;
+                ([r.z.floor() as i64, r.y.floor() as i64, r.x.floor() as i64], i)
+            })
+            .collect();
+        keyed.par_sort_unstable();
+        let mut out = PointCloud::default();
+        let with_normals = !self.normals.is_empty();
+        for group in keyed.chunk_by(|a, b| a.0 == b.0) {
+            let m = group.len() as Real;
+            let sum = group.iter().fold(Vector3::zeros(), |a, (_, i)| a + self.points[*i].coords);
+            out.points.push(Point3::from(sum / m));
+            if with_normals {
+                let n = group.iter().fold(Vector3::zeros(), |a, (_, i)| a + self.normals[*i]);
+                out.normals.push(n.try_normalize(1e-12).unwrap_or_else(Vector3::z));
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// World points of one depth view (m, 0 or non-finite = no hit), with their mask ids, row-major.
+/// `mask` may be empty, which labels every point 0.
+pub fn back_project(depth: &[f32], mask: &[u16], camera: &Camera) -> Result<(Vec<Point3>, Vec<u16>), SensingError> {
+    let k = camera.intrinsics;
+    let n = k.pixels();
+    if depth.len() != n {
+        return Err(SensingError::Shape { what: "depth image".into(), expected: n, got: depth.len() });
+    }
+    if !mask.is_empty() && mask.len() != n {
+        return Err(SensingError::Shape { what: "mask".into(), expected: n, got: mask.len() });
+    }
+    let rows: Vec<(Vec<Point3>, Vec<u16>)> = (0..k.height)
+        .into_par_iter()
+        .map(|v| {
+            let mut pts = Vec::new();
+            let mut ids = Vec::new();
+            for u in 0..k.width {
+                let z = depth[v * k.width + u];
+                if z.is_finite() && z > 0.0 {
+                    pts.push(camera.back_project(u as Real, v as Real, z as Real));
+                    ids.push(if mask.is_empty() { 0 } else { mask[v * k.width + u] });
+                }
+            }
+            (pts, ids)
+        })
+        .collect();
+    let (mut pts, mut ids) = (Vec::new(), Vec::new());
+    for (p, i) in rows {
+        pts.extend(p);
+        ids.extend(i);
+    }
+    Ok((pts, ids))
+}
+
+/// Fuses views into one world-frame cloud with per-point mask ids, view by view in order.
+pub fn fuse_views(
+    depths: &[Vec<f32>],
+    masks: &[Vec<u16>],
+    cameras: &[Camera],
+) -> Result<(Vec<Point3>, Vec<u16>), SensingError> {
+    if depths.len() != cameras.len() || masks.len() != cameras.len() {
+        return Err(SensingError::Shape {
+            what: "views (depths, masks)".into(),
+            expected: cameras.len(),
+            got: depths.len().min(masks.len()),
+        });
+    }
+    let (mut pts, mut ids) = (Vec::new(), Vec::new());
+    for ((d, m), c) in depths.iter().zip(masks).zip(cameras) {
+        let (p, i) = back_project(d, m, c)?;
+        pts.extend(p);
+        ids.extend(i);
+    }
+    Ok((pts, ids))
+}
+
+/// Splits a labelled cloud into one cloud per object: entry i holds the points with id i + 1.
+/// An object no pixel saw gets an empty cloud; table and background points are dropped.
+pub fn split_by_instance(points: &[Point3], ids: &[u16], objects: usize) -> Vec<PointCloud> {
+    let mut clouds = vec![PointCloud::default(); objects];
+    for (p, &id) in points.iter().zip(ids) {
+        if id != TABLE_ID && id >= 1 && (id as usize) <= objects {
+            clouds[id as usize - 1].points.push(*p);
+        }
+    }
+    clouds
+}

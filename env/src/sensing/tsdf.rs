@@ -1,0 +1,250 @@
+//! Truncated signed distance fusion of posed depth into a cubic voxel grid, following Open3D's
+//! `UniformTSDFVolume` (what VGN and GIGA use).
+//!
+//! # Layout
+//! `tsdf` and `weight` hold `resolution³` values in C order `[x][y][z]`: index
+//! `(x · res + y) · res + z`, z fastest, x the slowest (Open3D's `IndexOf`, and VGN's
+//! `grid[i, j, k]`). Voxel (x, y, z) has its centre at `origin + (index + ½) · voxel`.
+//!
+//! # Values
+//! `tsdf` is the projective distance along each camera ray divided by the truncation distance,
+//! clamped to [−1, 1]: **positive in front of the surface (free space), negative behind it**,
+//! weighted-averaged over views. Unobserved voxels have weight 0 (and tsdf 0).
+//! [`Tsdf::vgn_grid`] gives VGN's network input: (tsdf + 1)/2 ∈ (0.01, 0.99) where observed
+//! and |tsdf| < 0.98, else 0; the surface is at 0.5.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::{Camera, PointCloud, SensingError};
+use crate::math::{Point3, Real, Vector3};
+
+/// Grid placement and fusion knobs; the defaults are VGN's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TsdfParams {
+    /// Minimum corner of the cube, m (default (−0.15, −0.15, −0.05): centred over the table
+    /// centre, floor 5 cm below the table top, as in VGN).
+    pub origin: [Real; 3],
+    /// Edge of the cube, m (default 0.30, > 0).
+    pub size: Real,
+    /// Voxels per edge (default 40, range 1-1024).
+    pub resolution: usize,
+    /// Truncation distance in voxels (default 4, > 0).
+    pub truncation_voxels: Real,
+    /// Depth beyond this is ignored, m (default 2.0, > 0).
+    pub depth_trunc: Real,
+}
+
+impl Default for TsdfParams {
+    fn default() -> Self {
+        TsdfParams {
+            origin: [-0.15, -0.15, -0.05],
+            size: 0.30,
+            resolution: 40,
+            truncation_voxels: 4.0,
+            depth_trunc: 2.0,
+        }
+    }
+}
+
+impl TsdfParams {
+    /// A cube of edge `size` centred on `centre` at `resolution` voxels, other knobs default.
+    pub fn centred(centre: Point3, size: Real, resolution: usize) -> Self {
+        let h = size / 2.0;
+        TsdfParams { origin: [centre.x - h, centre.y - h, centre.z - h], size, resolution, ..Default::default() }
+    }
+
+    fn validate(&self) -> Result<(), SensingError> {
+        if !(1..=1024).contains(&self.resolution) {
+            return Err(SensingError::parameter("tsdf.resolution", self.resolution, "must be in 1..=1024"));
+        }
+        for (field, v) in [
+            ("tsdf.size", self.size),
+            ("tsdf.truncation_voxels", self.truncation_voxels),
+            ("tsdf.depth_trunc", self.depth_trunc),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(SensingError::parameter(field, v, "must be finite and > 0"));
+            }
+        }
+        if self.origin.iter().any(|v| !v.is_finite()) {
+            return Err(SensingError::parameter("tsdf.origin", format!("{:?}", self.origin), "must be finite"));
+        }
+        Ok(())
+    }
+}
+
+/// A TSDF volume: see the module docs for layout and sign.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tsdf {
+    /// The grid this volume covers.
+    pub params: TsdfParams,
+    /// Normalised signed distance per voxel, [−1, 1].
+    pub tsdf: Vec<f32>,
+    /// Number of views that updated each voxel (0 = unobserved).
+    pub weight: Vec<f32>,
+}
+
+impl Tsdf {
+    /// An empty (unobserved) volume.
+    pub fn new(params: TsdfParams) -> Result<Tsdf, SensingError> {
+        params.validate()?;
+        let n = params.resolution.pow(3);
+        Ok(Tsdf { params, tsdf: vec![0.0; n], weight: vec![0.0; n] })
+    }
+
+    /// Edge of one voxel, m.
+    pub fn voxel_size(&self) -> Real {
+        self.params.size / self.params.resolution as Real
+    }
+
+    /// Flat index of voxel (x, y, z).
+    pub fn index(&self, x: usize, y: usize, z: usize) -> usize {
+        (x * self.params.resolution + y) * self.params.resolution + z
+    }
+
+    /// World centre of voxel (x, y, z).
+    pub fn voxel_centre(&self, x: usize, y: usize, z: usize) -> Point3 {
+        let (o, s) = (self.params.origin, self.voxel_size());
+        Point3::new(o[0] + (x as Real + 0.5) * s, o[1] + (y as Real + 0.5) * s, o[2] + (z as Real + 0.5) * s)
+    }
+
+    /// Fuses one depth view (m, row-major; 0, non-finite or beyond `depth_trunc` = no measurement).
+    /// Voxel centres project to the nearest pixel, and the signed distance is measured along the
+    /// pixel's ray, both as in Open3D (single precision too).
+    pub fn integrate(&mut self, depth: &[f32], camera: &Camera) -> Result<(), SensingError> {
+        camera.validate(0)?;
+        let k = camera.intrinsics;
+        if depth.len() != k.pixels() {
+            return Err(SensingError::Shape { what: "depth image".into(), expected: k.pixels(), got: depth.len() });
+        }
+        let res = self.params.resolution;
+        let voxel = self.voxel_size() as f32;
+        let trunc = (self.params.truncation_voxels * self.voxel_size()) as f32;
+        let depth_trunc = self.params.depth_trunc as f32;
+        let o = self.params.origin.map(|v| v as f32);
+        let m = camera.extrinsics.inverse().to_homogeneous().cast::<f32>();
+        let (fx, fy, cx, cy) = (k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32);
+        let w = k.width;
+        let (safe_w, safe_h) = (w as f32 - 1e-4, k.height as f32 - 1e-4);
+        self.tsdf.par_chunks_mut(res * res).zip(self.weight.par_chunks_mut(res * res)).enumerate().for_each(
+            |(x, (ts, ws))| {
+                for y in 0..res {
+                    for z in 0..res {
+                        let p = nalgebra::Vector4::new(
+                            0.5 * voxel + voxel * x as f32 + o[0],
+                            0.5 * voxel + voxel * y as f32 + o[1],
+                            0.5 * voxel + voxel * z as f32 + o[2],
+                            1.0,
+                        );
+                        let c = m * p;
+                        if c.z <= 0.0 {
+                            continue;
+                        }
+                        let uf = c.x * fx / c.z + cx + 0.5;
+                        let vf = c.y * fy / c.z + cy + 0.5;
+                        if !(uf >= 1e-4 && uf < safe_w && vf >= 1e-4 && vf < safe_h) {
+                            continue;
+                        }
+                        let (u, v) = (uf as usize, vf as usize);
+                        let d = depth[v * w + u];
+                        if !(d > 0.0 && d <= depth_trunc) {
+                            continue;
+                        }
+                        let (ru, rv) = ((u as f32 - cx) / fx, (v as f32 - cy) / fy);
+                        let sdf = (d - c.z) * (1.0 + ru * ru + rv * rv).sqrt();
+                        if sdf > -trunc {
+                            let i = y * res + z;
+                            let t = (sdf / trunc).min(1.0);
+                            ts[i] = (ts[i] * ws[i] + t) / (ws[i] + 1.0);
+                            ws[i] += 1.0;
+                        }
+                    }
+                }
+            },
+        );
+        Ok(())
+    }
+
+    /// VGN's network input, same layout: (tsdf + 1)/2 where observed and |tsdf| < 0.98, else 0.
+    pub fn vgn_grid(&self) -> Vec<f32> {
+        self.tsdf
+            .iter()
+            .zip(&self.weight)
+            .map(|(&t, &w)| if w != 0.0 && (-0.98..0.98).contains(&t) { t * 0.5 + 0.5 } else { 0.0 })
+            .collect()
+    }
+
+    /// Voxels observed by at least one view.
+    pub fn observed_voxels(&self) -> usize {
+        self.weight.iter().filter(|&&w| w > 0.0).count()
+    }
+
+    /// Observed voxels within the truncation band (|tsdf| < 1).
+    pub fn band_voxels(&self) -> usize {
+        self.tsdf.iter().zip(&self.weight).filter(|&(&t, &w)| w > 0.0 && t.abs() < 1.0).count()
+    }
+
+    /// Surface points: every sign change between two observed, in-band voxel neighbours along x,
+    /// y or z, placed by linear interpolation, with normals from the TSDF gradient (pointing into
+    /// free space). Ordered by voxel index, then axis.
+    pub fn surface_points(&self) -> PointCloud {
+        let res = self.params.resolution;
+        let s = self.voxel_size();
+        let ok = |i: usize| self.weight[i] > 0.0 && self.tsdf[i].abs() < 0.98;
+        let per_x: Vec<PointCloud> = (0..res)
+            .into_par_iter()
+            .map(|x| {
+                let mut cloud = PointCloud::default();
+                for y in 0..res {
+                    for z in 0..res {
+                        let i = self.index(x, y, z);
+                        if !ok(i) {
+                            continue;
+                        }
+                        let next = [
+                            (x + 1 < res).then(|| self.index(x + 1, y, z)),
+                            (y + 1 < res).then(|| self.index(x, y + 1, z)),
+                            (z + 1 < res).then(|| self.index(x, y, z + 1)),
+                        ];
+                        for (axis, j) in next.into_iter().enumerate() {
+                            let Some(j) = j.filter(|&j| ok(j)) else { continue };
+                            let (t0, t1) = (self.tsdf[i] as Real, self.tsdf[j] as Real);
+                            if t0 * t1 >= 0.0 {
+                                continue;
+                            }
+                            let mut p = self.voxel_centre(x, y, z);
+                            p[axis] += s * t0 / (t0 - t1);
+                            cloud.points.push(p);
+                            cloud.normals.push(self.gradient(x, y, z));
+                        }
+                    }
+                }
+                cloud
+            })
+            .collect();
+        let mut out = PointCloud::default();
+        for c in per_x {
+            out.points.extend(c.points);
+            out.normals.extend(c.normals);
+        }
+        out
+    }
+
+    /// Unit gradient of the TSDF at a voxel by central (or one-sided) differences.
+    fn gradient(&self, x: usize, y: usize, z: usize) -> Vector3 {
+        let res = self.params.resolution;
+        let at = [x, y, z];
+        let mut g = Vector3::zeros();
+        for axis in 0..3 {
+            let (mut lo, mut hi) = (at, at);
+            lo[axis] = at[axis].saturating_sub(1);
+            hi[axis] = (at[axis] + 1).min(res - 1);
+            let (a, b) = (self.index(lo[0], lo[1], lo[2]), self.index(hi[0], hi[1], hi[2]));
+            if hi[axis] > lo[axis] {
+                g[axis] = (self.tsdf[b] - self.tsdf[a]) as Real / (hi[axis] - lo[axis]) as Real;
+            }
+        }
+        g.try_normalize(1e-12).unwrap_or_else(Vector3::z)
+    }
+}
