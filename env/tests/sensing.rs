@@ -318,6 +318,10 @@ fn tsdf_of_a_can_has_the_bench_layout() {
     assert_eq!((tsdf.tsdf.len(), tsdf.voxel_size()), (64_000, 0.0075));
     let grid = tsdf.vgn_grid();
     assert!(grid.iter().all(|&g| g == 0.0 || (0.01..=0.99).contains(&g)));
+    let arrays = parse_npz(&tsdf.to_npz_bytes().unwrap()).unwrap();
+    let vgn = &arrays.iter().find(|(n, _)| n == "vgn_grid").unwrap().1;
+    assert_eq!((vgn.shape.clone(), vgn.to_f32().unwrap()), (vec![40, 40, 40], grid));
+    assert_eq!(tsdf.to_npz_bytes().unwrap(), tsdf.to_npz_bytes().unwrap());
 }
 
 #[test]

@@ -16,8 +16,12 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::npz::{NpyArray, npz_bytes};
 use super::{Camera, PointCloud, SensingError};
 use crate::math::{Point3, Real, Vector3};
+
+/// Version of the TSDF `.npz` layout, stored as its `format_version` entry.
+pub const TSDF_FORMAT_VERSION: i64 = 1;
 
 /// Grid placement and fusion knobs; the defaults are VGN's.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -173,6 +177,32 @@ impl Tsdf {
             .zip(&self.weight)
             .map(|(&t, &w)| if w != 0.0 && (-0.98..0.98).contains(&t) { t * 0.5 + 0.5 } else { 0.0 })
             .collect()
+    }
+
+    /// The `.npz` bytes: `tsdf`, `weight` and `vgn_grid` as (R,R,R) float32 in the `[x][y][z]`
+    /// layout, `origin` (3,) and `voxel_size` () float64, the surface cloud as `surface_points`
+    /// and `surface_normals` (N,3) float64, and `format_version` int64.
+    pub fn to_npz_bytes(&self) -> Result<Vec<u8>, SensingError> {
+        let r = self.params.resolution;
+        let surf = self.surface_points();
+        let flat = |v: &[Point3]| v.iter().flat_map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>();
+        let normals: Vec<f64> = surf.normals.iter().flat_map(|n| [n.x, n.y, n.z]).collect();
+        npz_bytes(&[
+            ("format_version", NpyArray::from_i64(&[], &[TSDF_FORMAT_VERSION])),
+            ("tsdf", NpyArray::from_f32(&[r, r, r], &self.tsdf)),
+            ("weight", NpyArray::from_f32(&[r, r, r], &self.weight)),
+            ("vgn_grid", NpyArray::from_f32(&[r, r, r], &self.vgn_grid())),
+            ("origin", NpyArray::from_f64(&[3], &self.params.origin)),
+            ("voxel_size", NpyArray::from_f64(&[], &[self.voxel_size()])),
+            ("surface_points", NpyArray::from_f64(&[surf.len(), 3], &flat(&surf.points))),
+            ("surface_normals", NpyArray::from_f64(&[surf.len(), 3], &normals)),
+        ])
+    }
+
+    /// Writes [`Self::to_npz_bytes`] to `path` atomically.
+    pub fn write_npz(&self, path: &std::path::Path) -> Result<(), SensingError> {
+        let bytes = self.to_npz_bytes()?;
+        crate::io::write_atomic(path, &bytes).map_err(|e| SensingError::io(path, e))
     }
 
     /// Voxels observed by at least one view.
