@@ -19,7 +19,7 @@ pub struct SceneParams {
     /// Most objects per scene (default 10, the paper's).
     pub max_objects: usize,
     /// Half extents in x and y of the region that must contain every object's footprint, m
-    /// (default 0.22 × 0.22).
+    /// (default 0.3 × 0.3: ten objects, bowls up to 22 cm across among them, must fit).
     pub region: [Real; 2],
     /// Smallest gap between two objects when placed, m (default 0.005).
     pub clearance: Real,
@@ -38,7 +38,7 @@ impl Default for SceneParams {
         SceneParams {
             min_objects: 5,
             max_objects: 10,
-            region: [0.22, 0.22],
+            region: [0.3, 0.3],
             clearance: 0.005,
             object_attempts: 60,
             scene_attempts: 20,
@@ -100,16 +100,30 @@ pub fn sample_scene(
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let hi = params.max_objects.min(pool.len());
-    let n = rng.random_range(params.min_objects..=hi);
-    // Partial Fisher-Yates: n distinct recipes.
-    let mut order: Vec<usize> = (0..pool.len()).collect();
-    for i in 0..n {
-        let j = rng.random_range(i..order.len());
-        order.swap(i, j);
+    // Rejection sampling over whole scenes: a draw of objects that cannot be arranged (three
+    // wide bowls, say) is replaced by a fresh draw before giving up.
+    let mut last = None;
+    for _ in 0..OBJECT_DRAWS {
+        let n = rng.random_range(params.min_objects..=hi);
+        // Partial Fisher-Yates: n distinct recipes.
+        let mut order: Vec<usize> = (0..pool.len()).collect();
+        for i in 0..n {
+            let j = rng.random_range(i..order.len());
+            order.swap(i, j);
+        }
+        let models: Vec<Arc<ObjectModel>> =
+            order[..n].iter().map(|&i| cache.get(&pool[i])).collect::<Result<_, _>>()?;
+        match arrange(id, SceneSource::GroundTruth, models, &mut rng, seed, params) {
+            Ok(scene) => return Ok(scene),
+            Err(e @ (SceneError::CannotPlace { .. } | SceneError::Unstable { .. })) => last = Some(e),
+            Err(e) => return Err(e),
+        }
     }
-    let models: Vec<Arc<ObjectModel>> = order[..n].iter().map(|&i| cache.get(&pool[i])).collect::<Result<_, _>>()?;
-    arrange(id, SceneSource::GroundTruth, models, &mut rng, seed, params)
+    Err(last.expect("at least one draw"))
 }
+
+/// Fresh draws of objects per scene before sampling reports failure.
+const OBJECT_DRAWS: usize = 4;
 
 /// Places `models` on the table and settles them, redrawing poses until the result is stable.
 pub(crate) fn arrange(
@@ -185,9 +199,16 @@ fn place(
                     if d_axes > radii[i] + radii[j] + params.clearance {
                         return true;
                     }
-                    query::distance(&to_glam_pose(&pose), shapes[i].as_ref(), &to_glam_pose(pj), shapes[j].as_ref())
-                        .map(|d| d.distance as Real >= params.clearance)
-                        .unwrap_or(false)
+                    // Bounded closest points prune far pieces of big compounds (a bowl has
+                    // hundreds), where an exact distance would visit them all.
+                    let cp = query::closest_points(
+                        &to_glam_pose(&pose),
+                        shapes[i].as_ref(),
+                        &to_glam_pose(pj),
+                        shapes[j].as_ref(),
+                        params.clearance as f32,
+                    );
+                    matches!(cp, Ok(query::ClosestPoints::Disjoint))
                 }
             });
             if clear {

@@ -28,7 +28,7 @@ pub enum SceneSource {
 /// The static table: its top is the plane z = 0.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Table {
-    /// Half extents of the table top in x and y, m (default 0.4 × 0.4).
+    /// Half extents of the table top in x and y, m (default 0.5 × 0.5).
     pub half_extents: [Real; 2],
     /// Coulomb friction of the table top (default 0.8).
     pub friction: Real,
@@ -36,7 +36,7 @@ pub struct Table {
 
 impl Default for Table {
     fn default() -> Self {
-        Table { half_extents: [0.4, 0.4], friction: 0.8 }
+        Table { half_extents: [0.5, 0.5], friction: 0.8 }
     }
 }
 
