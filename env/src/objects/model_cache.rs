@@ -10,6 +10,7 @@ use super::{ObjectError, ObjectModel, ObjectRecipe};
 #[derive(Default)]
 pub struct ModelCache {
     models: Mutex<HashMap<String, Arc<ObjectModel>>>,
+    stable: Mutex<HashMap<String, bool>>,
 }
 
 impl ModelCache {
@@ -26,5 +27,14 @@ impl ModelCache {
         // Build outside the lock so that parallel scenes build different objects at once.
         let model = Arc::new(recipe.build()?);
         Ok(self.models.lock().expect("cache lock").entry(recipe.id.clone()).or_insert(model).clone())
+    }
+
+    /// Whether object `id` passed the test `check` (run once per id and remembered).
+    pub fn stable(&self, id: &str, check: impl FnOnce() -> bool) -> bool {
+        if let Some(&s) = self.stable.lock().expect("cache lock").get(id) {
+            return s;
+        }
+        let s = check();
+        *self.stable.lock().expect("cache lock").entry(id.to_string()).or_insert(s)
     }
 }

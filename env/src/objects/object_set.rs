@@ -75,7 +75,8 @@ impl ObjectSet {
                 let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
                 rng.set_stream(((ci as u64) << 32) | i as u64);
                 let shape = Shape::sample(category, &mut rng);
-                let density = rng.random_range(300.0..1200.0);
+                let (lo, hi) = density_range(category);
+                let density = rng.random_range(lo..hi);
                 let friction = rng.random_range(0.5..1.0);
                 recipes.push(ObjectRecipe { id: format!("{category}_{i:04}"), shape, density, friction });
                 // The last `n_test` of each category are test objects.
@@ -98,5 +99,17 @@ impl ObjectSet {
     /// Builds every object in parallel.
     pub fn build_all(&self) -> Result<Vec<ObjectModel>, ObjectError> {
         self.recipes.par_iter().map(|r| r.build()).collect()
+    }
+}
+
+/// Effective density of each category's closed solid, kg/m³. Bowls and mugs are ceramic;
+/// cans and bottles are thin shells around partly filled volumes, so their solid's density is
+/// that of the contents (a full 33 cl can weighs about 350 g).
+fn density_range(category: Category) -> (f64, f64) {
+    match category {
+        Category::Bottle => (300.0, 900.0),
+        Category::Bowl => (1800.0, 2500.0),
+        Category::Can => (500.0, 1100.0),
+        Category::Mug => (1800.0, 2500.0),
     }
 }

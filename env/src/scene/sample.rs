@@ -25,7 +25,7 @@ pub struct SceneParams {
     pub clearance: Real,
     /// Pose draws per object before the scene is redrawn (default 60).
     pub object_attempts: usize,
-    /// Scene draws before giving up (default 20).
+    /// Pose draws per set of objects before the objects are redrawn (default 8).
     pub scene_attempts: usize,
     /// The table.
     pub table: Table,
@@ -41,7 +41,7 @@ impl Default for SceneParams {
             region: [0.3, 0.3],
             clearance: 0.005,
             object_attempts: 60,
-            scene_attempts: 20,
+            scene_attempts: 8,
             table: Table::default(),
             settle: SettleParams::default(),
         }
@@ -103,23 +103,54 @@ pub fn sample_scene(
     // Rejection sampling over whole scenes: a draw of objects that cannot be arranged (three
     // wide bowls, say) is replaced by a fresh draw before giving up.
     let mut last = None;
-    for _ in 0..OBJECT_DRAWS {
-        let n = rng.random_range(params.min_objects..=hi);
+    let mut draws = 0;
+    let mut excluded = vec![false; pool.len()];
+    while draws < OBJECT_DRAWS {
+        let candidates: Vec<usize> = (0..pool.len()).filter(|&i| !excluded[i]).collect();
+        if candidates.len() < params.min_objects {
+            break;
+        }
+        let n = rng.random_range(params.min_objects..=hi.min(candidates.len()));
         // Partial Fisher-Yates: n distinct recipes.
-        let mut order: Vec<usize> = (0..pool.len()).collect();
+        let mut order = candidates;
         for i in 0..n {
             let j = rng.random_range(i..order.len());
             order.swap(i, j);
         }
         let models: Vec<Arc<ObjectModel>> =
             order[..n].iter().map(|&i| cache.get(&pool[i])).collect::<Result<_, _>>()?;
+        // An object that cannot stand alone on the table in the simulator would sink every
+        // arrangement it is in; leave it out of this scene's draws (checked once per object).
+        let unstable: Vec<usize> =
+            (0..n).filter(|&k| !cache.stable(&models[k].id, || stands_alone(&models[k], params))).collect();
+        if !unstable.is_empty() {
+            unstable.iter().for_each(|&k| excluded[order[k]] = true);
+            continue;
+        }
+        draws += 1;
         match arrange(id, SceneSource::GroundTruth, models, &mut rng, seed, params) {
             Ok(scene) => return Ok(scene),
             Err(e @ (SceneError::CannotPlace { .. } | SceneError::Unstable { .. })) => last = Some(e),
             Err(e) => return Err(e),
         }
     }
-    Err(last.expect("at least one draw"))
+    Err(last.unwrap_or_else(|| SceneError::BadParameter {
+        field: "objects".into(),
+        value: pool.len().to_string(),
+        reason: format!("objects in the pool, too few stand upright alone for min_objects ({})", params.min_objects),
+    }))
+}
+
+/// Whether `model` alone, dropped upright at the table centre, settles upright.
+fn stands_alone(model: &Arc<ObjectModel>, params: &SceneParams) -> bool {
+    let mut scene = Scene {
+        id: model.id.clone(),
+        source: SceneSource::GroundTruth,
+        seed: 0,
+        table: params.table.clone(),
+        objects: vec![SceneObject { pose: Isometry3::identity(), model: model.clone() }],
+    };
+    settle_scene(&mut scene, &params.settle).is_ok()
 }
 
 /// Fresh draws of objects per scene before sampling reports failure.

@@ -17,6 +17,10 @@ pub struct SettleParams {
     pub rest_time: Real,
     /// Most an object may tilt from upright, radians (default 5°).
     pub max_tilt: Real,
+    /// Angular damping while settling, 1/s (default 20). Settling is a relaxation to rest, not a
+    /// trajectory anyone observes; damping stops the spurious spin that some thin-walled
+    /// compounds (small bowls) pick up on first contact in rapier 0.36.
+    pub angular_damping: f32,
     /// Objects start this far above their placed pose, m (default 0.001): exactly touching
     /// contacts can get a wrong first normal in rapier 0.36 (`regress_hull_face_jitter.rs`).
     pub drop_height: Real,
@@ -32,6 +36,7 @@ impl Default for SettleParams {
             rest_time: 0.1,
             max_tilt: 5f64.to_radians(),
             drop_height: 0.001,
+            angular_damping: 20.0,
         }
     }
 }
@@ -43,6 +48,9 @@ pub fn settle_scene(scene: &mut Scene, params: &SettleParams) -> Result<(), Stri
         obj.pose.translation.vector.z += params.drop_height;
     }
     let mut sw = SceneWorld::build(scene, &params.world).map_err(|e| e.to_string())?;
+    for h in &sw.bodies {
+        sw.world.bodies[*h].set_angular_damping(params.angular_damping);
+    }
     let dt = params.world.dt as Real;
     let steps = (params.max_time / dt).ceil() as usize;
     let rest_steps = (params.rest_time / dt).ceil() as usize;
