@@ -5,6 +5,7 @@ use pyo3::prelude::*;
 use r2s2r_env::mesh::MeshError;
 use r2s2r_env::objects::ObjectError;
 use r2s2r_env::scene::SceneError;
+use r2s2r_env::sensing::SensingError;
 
 pyo3::create_exception!(
     r2s2r,
@@ -22,6 +23,8 @@ pub enum Error {
     Object(ObjectError),
     /// A mesh could not be read or written.
     Mesh(MeshError),
+    /// A camera, render, noise or observation file problem.
+    Sensing(SensingError),
     /// A bad argument from Python.
     Argument(String),
     /// Rust panicked: a bug, reported rather than crashing the interpreter.
@@ -36,6 +39,11 @@ impl From<SceneError> for Error {
 impl From<ObjectError> for Error {
     fn from(e: ObjectError) -> Self {
         Error::Object(e)
+    }
+}
+impl From<SensingError> for Error {
+    fn from(e: SensingError) -> Self {
+        Error::Sensing(e)
     }
 }
 impl From<MeshError> for Error {
@@ -53,7 +61,9 @@ impl From<Error> for PyErr {
         match e {
             Error::Argument(m) => PyValueError::new_err(m),
             Error::Panic(m) => R2S2RError::new_err(format!("internal error (please report): {m}")),
-            Error::Scene(SceneError::BadParameter { .. }) | Error::Object(ObjectError::UnknownCategory(_)) => {
+            Error::Scene(SceneError::BadParameter { .. })
+            | Error::Object(ObjectError::UnknownCategory(_))
+            | Error::Sensing(SensingError::Parameter { .. } | SensingError::Intrinsics { .. }) => {
                 PyValueError::new_err(e_to_string(&e))
             }
             Error::Scene(SceneError::Io { ref source, .. }) | Error::Mesh(MeshError::Io { ref source, .. })
@@ -61,7 +71,10 @@ impl From<Error> for PyErr {
             {
                 PyFileNotFoundError::new_err(e_to_string(&e))
             }
-            Error::Object(ObjectError::Mesh(MeshError::Io { ref source, .. })) if is_not_found(source) => {
+            Error::Object(ObjectError::Mesh(MeshError::Io { ref source, .. }))
+            | Error::Sensing(SensingError::Io { ref source, .. })
+                if is_not_found(source) =>
+            {
                 PyFileNotFoundError::new_err(e_to_string(&e))
             }
             other => R2S2RError::new_err(e_to_string(&other)),
@@ -74,6 +87,7 @@ fn e_to_string(e: &Error) -> String {
         Error::Scene(x) => x.to_string(),
         Error::Object(x) => x.to_string(),
         Error::Mesh(x) => x.to_string(),
+        Error::Sensing(x) => x.to_string(),
         Error::Argument(x) | Error::Panic(x) => x.clone(),
     }
 }

@@ -19,6 +19,7 @@ pub use self::observation::{
     OBSERVATION_FORMAT_VERSION, ObjectCloudParams, Observation, ObserveParams, check_camera, observe_scene,
 };
 pub use self::outliers::{mean_neighbor_distances, remove_radius_outliers, remove_statistical_outliers};
+pub use self::picture::scene_picture;
 pub use self::point_cloud::{PointCloud, back_project, fuse_views, split_by_instance};
 pub use self::render::{BACKGROUND_ID, DepthView, MAX_DEPTH, Renderer, TABLE_ID, TABLE_THICKNESS, instance_colour};
 pub use self::tsdf::{TSDF_FORMAT_VERSION, Tsdf, TsdfParams};
@@ -35,6 +36,7 @@ mod normals;
 mod npz;
 mod observation;
 mod outliers;
+mod picture;
 mod point_cloud;
 mod render;
 mod tsdf;

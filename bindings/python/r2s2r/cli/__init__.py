@@ -9,11 +9,12 @@ from __future__ import annotations
 import argparse
 import sys
 
-from r2s2r.cli import bench, demo, objects, scenes
+from r2s2r.cli import bench, demo, objects, observe, scenes
 
 VERBS = {
     "objects": objects,
     "scenes": scenes,
+    "observe": observe,
     "bench": bench,
     "demo": demo,
 }

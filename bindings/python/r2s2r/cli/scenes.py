@@ -6,7 +6,7 @@ from __future__ import annotations
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "scenes",
-        help="tabletop scenes: generate, rearrange, info",
+        help="tabletop scenes: generate, rearrange, show, info",
         description="Tabletop scenes of 5-10 upright objects, placed by rejection sampling with exact "
         "collision tests and settled by rapier. One JSON file per scene, meshes in meshes/.",
     )
@@ -27,6 +27,13 @@ def add_parser(sub) -> None:
     r.add_argument("--seed", type=int, default=0, help="seed of the new poses (default 0)")
     r.add_argument("--out", required=True, help="output directory (written atomically)")
     r.set_defaults(run=run_rearrange)
+
+    s = verbs.add_parser("show", help="draw a scene (oblique and top views) as a PNG")
+    s.add_argument("file", help="a scene .json file")
+    s.add_argument("--out", required=True, help="the .png to write")
+    s.add_argument("--width", type=int, default=480, help="width of each view, pixels (default 480)")
+    s.add_argument("--height", type=int, default=360, help="height of each view, pixels (default 360)")
+    s.set_defaults(run=run_show)
 
     i = verbs.add_parser("info", help="validate a scene file and print its objects")
     i.add_argument("file", help="a scene .json file")
@@ -81,4 +88,12 @@ def run_info(args) -> int:
             f"  {o['object']:<12} {o['category']:<7} {o['mass'] * 1000:7.1f} g  at ({x:+.3f}, {y:+.3f}, {z:+.3f}) m  "
             f"{o['triangles']} triangles, {o['parts']} convex parts"
         )
+    return 0
+
+
+def run_show(args) -> int:
+    from r2s2r import sensing
+
+    sensing.show(args.file, args.out, width=args.width, height=args.height)
+    print(f"wrote {args.out}")
     return 0

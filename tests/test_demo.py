@@ -1,0 +1,30 @@
+"""`r2s2r demo` and the shipped default scenes."""
+
+from __future__ import annotations
+
+import filecmp
+import os
+
+from conftest import r2s2r
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def test_demo_writes_report_and_pictures(tmp_path):
+    out = tmp_path / "demo"
+    r2s2r("demo", "--out", str(out))
+    report = (out / "report.md").read_text()
+    assert "# r2s2r demo" in report and "sampled.png" in report
+    for f in ["sampled.png", "default.png", "observation.npz"]:
+        assert (out / f).stat().st_size > 0
+
+
+def test_shipped_default_scenes_are_what_the_generator_makes(tmp_path):
+    """scenes/default is `scenes generate --split test --count 5 --seed 0`; regenerate it when this fails."""
+    out = tmp_path / "default"
+    r2s2r("scenes", "generate", "--split", "test", "--count", "5", "--seed", "0", "--out", str(out))
+    shipped = os.path.join(ROOT, "scenes", "default")
+    cmp = filecmp.dircmp(shipped, out)
+    assert not cmp.left_only and not cmp.right_only
+    _, mismatch, errors = filecmp.cmpfiles(shipped, out, cmp.common_files, shallow=False)
+    assert not mismatch and not errors, mismatch
