@@ -23,7 +23,8 @@ pub fn scene_picture(scene: &Scene, width: usize, height: usize) -> Result<RgbIm
     let intrinsics = Intrinsics::from_fov(width, height, 50f64.to_radians());
     let distance = 1.3 * reach / (25f64.to_radians()).tan();
     let target = Point3::new(0.0, 0.0, 0.03);
-    let oblique = Camera::look_at(intrinsics, Point3::new(0.0, -distance * 0.7071, distance * 0.7071), target)?;
+    let (s, c) = 45f64.to_radians().sin_cos();
+    let oblique = Camera::look_at(intrinsics, Point3::new(0.0, -distance * c, distance * s), target)?;
     // Straight down, with a hair of y offset so that the camera's up vector is well defined.
     let top = Camera::look_at(intrinsics, Point3::new(0.0, -1e-3, distance), Point3::new(0.0, 0.0, 0.0))?;
     let views = [renderer.render_rgb(&oblique)?, renderer.render_rgb(&top)?];
