@@ -21,4 +21,26 @@ pub enum SimError {
         /// The value.
         value: f64,
     },
+    /// A grasp-trial knob is outside its documented range.
+    #[error("grasp config field {field}: value {value}: {reason}")]
+    BadConfig {
+        /// The field, e.g. `lift_height`.
+        field: &'static str,
+        /// The value.
+        value: String,
+        /// The allowed range.
+        reason: String,
+    },
+    /// A grasp has a non-finite pose or a width outside the gripper's range.
+    #[error("grasp {index}: field {field}: value {value}: {reason}")]
+    BadGrasp {
+        /// Index of the grasp in the batch (0 for a single trial).
+        index: usize,
+        /// `pose`, `width` or `target`.
+        field: &'static str,
+        /// The value.
+        value: String,
+        /// What is wrong.
+        reason: String,
+    },
 }

@@ -1,0 +1,190 @@
+use std::path::Path;
+
+use rapier3d::prelude::{MassProperties, SharedShape};
+
+use super::{GripperError, GripperManifest};
+use crate::math::{Isometry3, Real, Translation3, UnitQuaternion, Vector3};
+
+/// Density given to links without an `<inertial>`, kg/m³ (that of a light plastic finger).
+pub const DEFAULT_DENSITY: Real = 1000.0;
+
+/// The kind of a moving joint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    /// Translation along the axis, m.
+    Prismatic,
+    /// Rotation about the axis, rad.
+    Revolute,
+}
+
+/// One rigid body of the gripper: a URDF link with every link fixed to it merged in.
+#[derive(Clone, Debug)]
+pub struct GripperLink {
+    /// Name of the URDF link that heads the merged group.
+    pub name: String,
+    /// Names of every URDF link merged into this body (the head first).
+    pub merged: Vec<String>,
+    /// Collision shapes, each with its pose in this link's frame.
+    pub shapes: Vec<(Isometry3, SharedShape)>,
+    /// Mass, centre of mass and inertia in this link's frame.
+    pub mass_properties: MassProperties,
+}
+
+/// A moving joint between two [`GripperLink`]s, coupled to the drive joint.
+#[derive(Clone, Debug)]
+pub struct GripperJoint {
+    /// The URDF joint name.
+    pub name: String,
+    /// Prismatic or revolute.
+    pub kind: JointKind,
+    /// Index of the parent link.
+    pub parent: usize,
+    /// Index of the child link.
+    pub child: usize,
+    /// Joint frame in the parent link's frame (the child's frame at joint value 0).
+    pub origin: Isometry3,
+    /// Unit axis in the joint frame.
+    pub axis: nalgebra::Unit<Vector3>,
+    /// Lower and upper limits, m or rad.
+    pub limits: [Real; 2],
+    /// Motor force (N) or torque (N·m) limit.
+    pub effort: Real,
+    /// Joint value = `coupling.0 × drive value + coupling.1` (mimic, resolved to the drive).
+    pub coupling: (Real, Real),
+}
+
+impl GripperJoint {
+    /// The child's pose relative to the joint frame at joint value `q`.
+    pub fn motion(&self, q: Real) -> Isometry3 {
+        match self.kind {
+            JointKind::Prismatic => {
+                Isometry3::from_parts(Translation3::from(self.axis.into_inner() * q), UnitQuaternion::identity())
+            }
+            JointKind::Revolute => {
+                Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&self.axis, q))
+            }
+        }
+    }
+}
+
+/// A gripper ready to simulate: rigid links in a tree, with every moving joint coupled to one
+/// drive joint, and its grasp frame.
+///
+/// # Example
+/// ```no_run
+/// # use r2s2r_env::gripper::GripperModel;
+/// # use std::path::Path;
+/// let g = GripperModel::load(
+///     Path::new("scenes/grippers/panda/panda_hand.urdf"),
+///     Path::new("scenes/grippers/panda/manifest.json"),
+///     None,
+/// ).unwrap();
+/// assert!((g.manifest.max_width - 0.08).abs() < 1e-9);
+/// ```
+#[derive(Clone, Debug)]
+pub struct GripperModel {
+    /// The manifest it was loaded with.
+    pub manifest: GripperManifest,
+    /// The links; `links[0]` is the palm (the URDF root), parents come before children.
+    pub links: Vec<GripperLink>,
+    /// The moving joints, parents before children.
+    pub joints: Vec<GripperJoint>,
+    /// Index of the drive joint in `joints`.
+    pub drive: usize,
+    /// Indices of the two fingertip links.
+    pub fingers: [usize; 2],
+    /// The grasp frame (TCP) in the palm frame.
+    pub tcp: Isometry3,
+    /// `(drive value, width)` samples from closed to open, width increasing.
+    width_table: Vec<(Real, Real)>,
+}
+
+impl GripperModel {
+    /// Loads a URDF and its manifest. `package_root` resolves `package://NAME/...` URIs, first as
+    /// `root/NAME/...` and then as `root/...`; without it they resolve against the URDF's folder.
+    pub fn load(
+        urdf_path: &Path,
+        manifest_path: &Path,
+        package_root: Option<&Path>,
+    ) -> Result<GripperModel, GripperError> {
+        let manifest = GripperManifest::load(manifest_path)?;
+        super::urdf_import::import(urdf_path, manifest, package_root)
+    }
+
+    pub(super) fn assemble(
+        urdf_path: &Path,
+        manifest: GripperManifest,
+        links: Vec<GripperLink>,
+        joints: Vec<GripperJoint>,
+        drive: usize,
+        fingers: [usize; 2],
+        tcp: Isometry3,
+    ) -> Result<GripperModel, GripperError> {
+        let mut g = GripperModel { manifest, links, joints, drive, fingers, tcp, width_table: Vec::new() };
+        g.width_table = g.sample_widths(urdf_path)?;
+        Ok(g)
+    }
+
+    /// Every link's pose in the grasp frame at drive value `q`.
+    pub fn link_poses(&self, q: Real) -> Vec<Isometry3> {
+        let mut poses = vec![Isometry3::identity(); self.links.len()];
+        poses[0] = self.tcp.inverse();
+        for j in &self.joints {
+            poses[j.child] = poses[j.parent] * j.origin * j.motion(self.joint_value(j, q));
+        }
+        poses
+    }
+
+    /// The value of joint `j` when the drive joint is at `q`.
+    pub fn joint_value(&self, j: &GripperJoint, q: Real) -> Real {
+        j.coupling.0 * q + j.coupling.1
+    }
+
+    /// Drive value for an opening of `width` m, clamped to `[0, max_width]`.
+    pub fn drive_for_width(&self, width: Real) -> Real {
+        let t = &self.width_table;
+        let w = width.clamp(t[0].1, t[t.len() - 1].1);
+        let k = t.windows(2).position(|p| w <= p[1].1).unwrap_or(t.len() - 2);
+        let ((q0, w0), (q1, w1)) = (t[k], t[k + 1]);
+        if w1 - w0 < 1e-12 { q0 } else { q0 + (q1 - q0) * (w - w0) / (w1 - w0) }
+    }
+
+    /// Opening, m, at drive value `q` (interpolated in the table sampled at load).
+    pub fn width_for_drive(&self, q: Real) -> Real {
+        let t = &self.width_table;
+        let (qc, qo) = (t[0].0, t[t.len() - 1].0);
+        let s = ((q - qc) / (qo - qc)).clamp(0.0, 1.0);
+        let x = s * (t.len() - 1) as Real;
+        let k = (x.floor() as usize).min(t.len() - 2);
+        t[k].1 + (t[k + 1].1 - t[k].1) * (x - k as Real)
+    }
+
+    /// The pads' separation along grasp x follows the fingertip links' origins: a linkage
+    /// whose pads stay parallel moves every pad point alike. Calibrated so open = max_width.
+    fn sample_widths(&self, path: &Path) -> Result<Vec<(Real, Real)>, GripperError> {
+        let (qc, qo) = (self.manifest.closed_value, self.manifest.open_value);
+        let n = 64;
+        let sep = |q: Real| {
+            let p = self.link_poses(q);
+            (p[self.fingers[0]].translation.vector - p[self.fingers[1]].translation.vector).x.abs()
+        };
+        let open = sep(qo);
+        let mut table = Vec::with_capacity(n + 1);
+        for i in 0..=n {
+            let q = qc + (qo - qc) * i as Real / n as Real;
+            table.push((q, self.manifest.max_width - (open - sep(q))));
+        }
+        if table.windows(2).any(|w| w[1].1 < w[0].1 - 1e-9) || table[n].1 - table[0].1 < 1e-3 {
+            return Err(GripperError::BadManifest {
+                path: path.into(),
+                field: "finger_links",
+                value: format!("{:?}", self.manifest.finger_links),
+                reason: format!(
+                    "their separation along closing_axis must grow from closed_value to open_value (got {:.4} m .. {:.4} m)",
+                    table[0].1, table[n].1
+                ),
+            });
+        }
+        Ok(table)
+    }
+}
