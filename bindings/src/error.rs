@@ -2,9 +2,11 @@
 
 use pyo3::exceptions::{PyException, PyFileNotFoundError, PyValueError};
 use pyo3::prelude::*;
+use r2s2r_env::gripper::GripperError;
 use r2s2r_env::mesh::MeshError;
 use r2s2r_env::objects::ObjectError;
 use r2s2r_env::scene::SceneError;
+use r2s2r_env::sim::SimError;
 
 pyo3::create_exception!(
     r2s2r,
@@ -22,6 +24,10 @@ pub enum Error {
     Object(ObjectError),
     /// A mesh could not be read or written.
     Mesh(MeshError),
+    /// A grasp trial could not run (bad config or grasp, unusable scene).
+    Sim(SimError),
+    /// A gripper URDF or manifest could not be loaded.
+    Gripper(GripperError),
     /// A bad argument from Python.
     Argument(String),
     /// Rust panicked: a bug, reported rather than crashing the interpreter.
@@ -41,6 +47,17 @@ impl From<ObjectError> for Error {
 impl From<MeshError> for Error {
     fn from(e: MeshError) -> Self {
         Error::Mesh(e)
+    }
+}
+
+impl From<SimError> for Error {
+    fn from(e: SimError) -> Self {
+        Error::Sim(e)
+    }
+}
+impl From<GripperError> for Error {
+    fn from(e: GripperError) -> Self {
+        Error::Gripper(e)
     }
 }
 
@@ -64,6 +81,12 @@ impl From<Error> for PyErr {
             Error::Object(ObjectError::Mesh(MeshError::Io { ref source, .. })) if is_not_found(source) => {
                 PyFileNotFoundError::new_err(e_to_string(&e))
             }
+            Error::Sim(SimError::BadConfig { .. } | SimError::BadGrasp { .. }) => {
+                PyValueError::new_err(e_to_string(&e))
+            }
+            Error::Gripper(GripperError::Io { ref source, .. }) if is_not_found(source) => {
+                PyFileNotFoundError::new_err(e_to_string(&e))
+            }
             other => R2S2RError::new_err(e_to_string(&other)),
         }
     }
@@ -74,6 +97,8 @@ fn e_to_string(e: &Error) -> String {
         Error::Scene(x) => x.to_string(),
         Error::Object(x) => x.to_string(),
         Error::Mesh(x) => x.to_string(),
+        Error::Sim(x) => x.to_string(),
+        Error::Gripper(x) => x.to_string(),
         Error::Argument(x) | Error::Panic(x) => x.clone(),
     }
 }

@@ -7,6 +7,7 @@ mod detach;
 mod error;
 mod objects;
 mod scenes;
+mod sim;
 
 /// The native module `r2s2r._r2s2r`; the `r2s2r` package re-exports it by stage.
 #[pymodule]
@@ -15,5 +16,6 @@ fn _r2s2r(m: &Bound<'_, PyModule>) -> PyResult<()> {
     error::register(m)?;
     objects::register(m)?;
     scenes::register(m)?;
+    sim::register(m)?;
     Ok(())
 }

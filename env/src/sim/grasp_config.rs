@@ -5,7 +5,7 @@ use crate::math::Real;
 
 /// The seeded planner and its noise (the paper's MPlib makes labels stochastic).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct PlannerParams {
     /// Multiplies every noise term (default 1, range 0-10). 0 makes a trial deterministic and
     /// the same for every seed.
@@ -50,7 +50,7 @@ impl Default for PlannerParams {
 /// cfg.validate().unwrap();
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct GraspConfig {
     /// Physics settings (default: `WorldParams` with 240 Hz contacts, twice the settling
     /// stiffness, which keeps 70 N fingers within ~2 mm of the surface).

@@ -1,0 +1,69 @@
+"""Grasp trials in rapier: plan, approach, close with force-limited motors, lift, judge.
+
+A gripper is a folder with one ``*.urdf`` and a ``manifest.json`` (see ``scenes/grippers``).
+
+Failure reasons (``outcome["failure_reason"]``):
+
+| reason | meaning |
+|---|---|
+| ``collision_on_approach`` | gripper intersects the scene at the grasp/pre-grasp pose, or hit the table |
+| ``planning_failure`` | no collision-free path from the start pose to the pre-grasp pose |
+| ``empty`` | the fingers closed without touching the target from both sides |
+| ``slip`` | the target was not held above the hold height after the lift |
+| ``neighbour_disturbed`` | held, but a neighbour tilted > 15° or moved > 2 cm |
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from r2s2r import _r2s2r
+
+SHIPPED = Path(__file__).resolve().parents[3] / "scenes" / "grippers"
+
+
+def gripper_files(gripper: str | os.PathLike) -> tuple[str, str, str]:
+    """(urdf, manifest, package_root) of a shipped gripper name or of a gripper folder."""
+    folder = Path(gripper)
+    if not folder.is_dir():
+        folder = Path(os.environ.get("R2S2R_GRIPPERS", SHIPPED)) / str(gripper)
+    urdfs = sorted(folder.glob("*.urdf"))
+    if not urdfs:
+        raise FileNotFoundError(f"gripper {gripper!r}: no *.urdf in {folder}")
+    return os.fspath(urdfs[0]), os.fspath(folder / "manifest.json"), os.fspath(folder)
+
+
+def simulate_grasp(
+    scene_path: str | os.PathLike,
+    gripper: str | os.PathLike,
+    pose,
+    width: float,
+    target: int,
+    seed: int = 0,
+    **config,
+) -> dict:
+    """Run one grasp trial on a saved scene.
+
+    ``pose`` is the grasp frame as a 4x4 matrix (float, metres; z = approach, x = closing);
+    ``width`` the opening in metres; ``config`` any ``GraspConfig`` field (``lift_height``,
+    ``shake_cycles``, ``planner={"noise_scale": 0}``, ...). Returns the outcome dict with
+    ``is_success`` and ``failure_reason``.
+    """
+    urdf, manifest, root = gripper_files(gripper)
+    m = np.asarray(pose, dtype=np.float64)
+    if m.shape != (4, 4):
+        raise ValueError(f"pose: expected a 4x4 matrix, got shape {m.shape}")
+    text = _r2s2r.simulate_grasp(
+        os.fspath(scene_path), urdf, manifest, root, m.ravel().tolist(), float(width), int(target), int(seed),
+        json.dumps(config),
+    )
+    return json.loads(text)
+
+
+def bench_can_grasp(variant: str = "both", trials: int = 20, warmup: int = 3, label: str = "default") -> list[str]:
+    """The peers' standard can-grasp trial (shared/bench/peers): one JSON line per run."""
+    return list(_r2s2r.bench_can_grasp(variant, int(trials), int(warmup), label))
