@@ -278,25 +278,28 @@ fn stats(xs: &[f64]) -> Value {
     json!({"median": r(median), "min": r(v[0]), "max": r(v[n - 1]), "mean": r(v.iter().sum::<f64>() / n as f64)})
 }
 
-/// Trials per second of `n` independent clutter trials on a rayon pool of `threads` threads.
+/// Trials per second of `n` independent clutter trials on `threads` rayon threads, each thread
+/// with its own world built before the clock starts (as a labelling worker would).
 fn batch_rate(threads: usize, n: usize) -> f64 {
     use rayon::prelude::*;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
     pool.install(|| {
+        let mut worlds: Vec<Trial> = (0..threads).into_par_iter().map(|_| Trial::build(true, true)).collect();
+        let per = n.div_ceil(threads);
         let t0 = Instant::now();
-        let ok = (0..n)
-            .into_par_iter()
-            .map_init(
-                || Trial::build(true, true),
-                |t, _| {
-                    t.reset();
-                    t.run().0["success"].as_bool().unwrap_or(false)
-                },
-            )
-            .filter(|s| *s)
-            .count();
-        assert!(ok <= n);
-        n as f64 / t0.elapsed().as_secs_f64()
+        let ok: usize = worlds
+            .par_iter_mut()
+            .map(|t| {
+                (0..per)
+                    .filter(|_| {
+                        t.reset();
+                        t.run().0["success"] == json!(true)
+                    })
+                    .count()
+            })
+            .sum();
+        assert!(ok <= per * threads);
+        (per * threads) as f64 / t0.elapsed().as_secs_f64()
     })
 }
 
