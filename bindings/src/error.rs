@@ -2,10 +2,12 @@
 
 use pyo3::exceptions::{PyException, PyFileNotFoundError, PyValueError};
 use pyo3::prelude::*;
+use r2s2r_env::gripper::GripperError;
 use r2s2r_env::mesh::MeshError;
 use r2s2r_env::objects::ObjectError;
 use r2s2r_env::scene::SceneError;
 use r2s2r_env::sensing::SensingError;
+use r2s2r_env::sim::SimError;
 
 pyo3::create_exception!(
     r2s2r,
@@ -25,6 +27,10 @@ pub enum Error {
     Mesh(MeshError),
     /// A camera, render, noise or observation file problem.
     Sensing(SensingError),
+    /// A grasp trial could not run (bad config or grasp, unusable scene).
+    Sim(SimError),
+    /// A gripper URDF or manifest could not be loaded.
+    Gripper(GripperError),
     /// A bad argument from Python.
     Argument(String),
     /// Rust panicked: a bug, reported rather than crashing the interpreter.
@@ -49,6 +55,17 @@ impl From<SensingError> for Error {
 impl From<MeshError> for Error {
     fn from(e: MeshError) -> Self {
         Error::Mesh(e)
+    }
+}
+
+impl From<SimError> for Error {
+    fn from(e: SimError) -> Self {
+        Error::Sim(e)
+    }
+}
+impl From<GripperError> for Error {
+    fn from(e: GripperError) -> Self {
+        Error::Gripper(e)
     }
 }
 
@@ -77,6 +94,12 @@ impl From<Error> for PyErr {
             {
                 PyFileNotFoundError::new_err(e_to_string(&e))
             }
+            Error::Sim(SimError::BadConfig { .. } | SimError::BadGrasp { .. }) => {
+                PyValueError::new_err(e_to_string(&e))
+            }
+            Error::Gripper(GripperError::Io { ref source, .. }) if is_not_found(source) => {
+                PyFileNotFoundError::new_err(e_to_string(&e))
+            }
             other => R2S2RError::new_err(e_to_string(&other)),
         }
     }
@@ -88,6 +111,8 @@ fn e_to_string(e: &Error) -> String {
         Error::Object(x) => x.to_string(),
         Error::Mesh(x) => x.to_string(),
         Error::Sensing(x) => x.to_string(),
+        Error::Sim(x) => x.to_string(),
+        Error::Gripper(x) => x.to_string(),
         Error::Argument(x) | Error::Panic(x) => x.clone(),
     }
 }

@@ -8,6 +8,7 @@ mod error;
 mod objects;
 mod scenes;
 mod sensing;
+mod sim;
 
 /// The native module `r2s2r._r2s2r`; the `r2s2r` package re-exports it by stage.
 #[pymodule]
@@ -17,5 +18,6 @@ fn _r2s2r(m: &Bound<'_, PyModule>) -> PyResult<()> {
     objects::register(m)?;
     scenes::register(m)?;
     sensing::register(m)?;
+    sim::register(m)?;
     Ok(())
 }
