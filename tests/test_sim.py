@@ -37,7 +37,12 @@ def test_grasp_above_an_object_runs_and_names_its_outcome(scene_file):
     out = sim.simulate_grasp(scene_file, "panda", top_down(x, y, 0.04), 0.07, 0, seed=1, planner={"noise_scale": 0})
     assert isinstance(out["is_success"], bool)
     assert out["is_success"] or out["failure_reason"] in {
-        "collision_on_approach", "planning_failure", "empty", "slip", "neighbour_disturbed"}
+        "collision_on_approach",
+        "planning_failure",
+        "empty",
+        "slip",
+        "neighbour_disturbed",
+    }
 
 
 def test_empty_space_fails_with_empty_and_repeats(scene_file):

@@ -58,7 +58,14 @@ def simulate_grasp(
     if m.shape != (4, 4):
         raise ValueError(f"pose: expected a 4x4 matrix, got shape {m.shape}")
     text = _r2s2r.simulate_grasp(
-        os.fspath(scene_path), urdf, manifest, root, m.ravel().tolist(), float(width), int(target), int(seed),
+        os.fspath(scene_path),
+        urdf,
+        manifest,
+        root,
+        m.ravel().tolist(),
+        float(width),
+        int(target),
+        int(seed),
         json.dumps(config),
     )
     return json.loads(text)
