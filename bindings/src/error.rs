@@ -83,22 +83,17 @@ impl From<Error> for PyErr {
             | Error::Sensing(SensingError::Parameter { .. } | SensingError::Intrinsics { .. }) => {
                 PyValueError::new_err(e_to_string(&e))
             }
-            Error::Scene(SceneError::Io { ref source, .. }) | Error::Mesh(MeshError::Io { ref source, .. })
-                if is_not_found(source) =>
-            {
-                PyFileNotFoundError::new_err(e_to_string(&e))
-            }
-            Error::Object(ObjectError::Mesh(MeshError::Io { ref source, .. }))
+            Error::Scene(SceneError::Io { ref source, .. })
+            | Error::Mesh(MeshError::Io { ref source, .. })
+            | Error::Object(ObjectError::Mesh(MeshError::Io { ref source, .. }))
             | Error::Sensing(SensingError::Io { ref source, .. })
+            | Error::Gripper(GripperError::Io { ref source, .. })
                 if is_not_found(source) =>
             {
                 PyFileNotFoundError::new_err(e_to_string(&e))
             }
             Error::Sim(SimError::BadConfig { .. } | SimError::BadGrasp { .. }) => {
                 PyValueError::new_err(e_to_string(&e))
-            }
-            Error::Gripper(GripperError::Io { ref source, .. }) if is_not_found(source) => {
-                PyFileNotFoundError::new_err(e_to_string(&e))
             }
             other => R2S2RError::new_err(e_to_string(&other)),
         }

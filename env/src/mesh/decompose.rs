@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use rapier3d::parry::transformation::vhacd::{VHACD, VHACDParameters};
 use sha2::{Digest, Sha256};
 
-use super::{MeshError, TriMesh, read_ply, write_ply};
+use super::{MeshError, TriMesh, read_parts_ply, write_parts_ply};
 use crate::math::{Point3, Real, to_glam_point};
 
 /// The knobs of [`convex_decompose`]; `Display` prints all of them, for logs and cache keys.
@@ -112,16 +112,12 @@ pub fn convex_decompose_cached(
 ) -> Result<(Vec<TriMesh>, bool), MeshError> {
     let path = cache_path(mesh, params, cache_dir);
     if path.exists()
-        && let Ok(stored) = read_ply(&path)
+        && let Ok(stored) = read_parts_ply(&path)
     {
-        return Ok((stored.components(), true));
+        return Ok((stored, true));
     }
     let hulls = convex_decompose(mesh, params);
-    let mut all = TriMesh::default();
-    for h in &hulls {
-        all.append(h);
-    }
-    write_ply(&path, &all)?;
+    write_parts_ply(&path, &hulls)?;
     Ok((hulls, false))
 }
 

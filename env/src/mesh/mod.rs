@@ -5,7 +5,7 @@ pub use self::error::MeshError;
 pub use self::file::{read_mesh, write_mesh};
 pub use self::metrics::MeshTopology;
 pub use self::obj::{read_obj, write_obj};
-pub use self::ply::{read_ply, write_ply};
+pub use self::ply::{read_parts_ply, read_ply, write_parts_ply, write_ply};
 pub use self::repair::{RepairParams, RepairReport, repair_mesh, weld_vertices};
 pub use self::stl::{read_stl, write_stl};
 pub use self::tri_mesh::TriMesh;

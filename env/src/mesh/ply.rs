@@ -34,6 +34,20 @@ pub fn write_ply(path: &Path, mesh: &TriMesh) -> Result<(), MeshError> {
     crate::io::write_atomic(path, &buf).map_err(|e| MeshError::io(path, e))
 }
 
+/// Writes convex pieces as one PLY whose connected components are the pieces, each re-indexed
+/// in order of first use: the order [`read_parts_ply`] gives back, so pieces read from a file
+/// write out to the same bytes.
+pub fn write_parts_ply(path: &Path, parts: &[TriMesh]) -> Result<(), MeshError> {
+    let mut all = TriMesh::default();
+    parts.iter().flat_map(|p| p.components()).for_each(|p| all.append(&p));
+    write_ply(path, &all)
+}
+
+/// Reads pieces written by [`write_parts_ply`], one per connected component.
+pub fn read_parts_ply(path: &Path) -> Result<Vec<TriMesh>, MeshError> {
+    Ok(read_ply(path)?.components())
+}
+
 #[derive(Clone, Copy, Debug)]
 enum Scalar {
     I8,

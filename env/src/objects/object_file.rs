@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Category, ObjectError, ObjectModel};
 use crate::math::Real;
-use crate::mesh::{MeshError, TriMesh, read_ply, write_ply};
+use crate::mesh::{MeshError, read_parts_ply, read_ply, write_parts_ply, write_ply};
 
 /// The `format` field of every object file.
 pub const OBJECT_FORMAT: &str = "r2s2r-object";
@@ -33,9 +33,7 @@ pub fn save_object(model: &ObjectModel, dir: &Path, provenance: serde_json::Valu
     let mesh = format!("{}.ply", model.id);
     let parts = format!("{}.parts.ply", model.id);
     write_ply(&dir.join(&mesh), &model.mesh)?;
-    let mut all = TriMesh::default();
-    model.parts.iter().flat_map(|p| p.components()).for_each(|p| all.append(&p));
-    write_ply(&dir.join(&parts), &all)?;
+    write_parts_ply(&dir.join(&parts), &model.parts)?;
     let file = ObjectFile {
         format: OBJECT_FORMAT.into(),
         version: 1,
@@ -78,7 +76,7 @@ pub fn load_object(path: &Path) -> Result<ObjectModel, ObjectError> {
         id: file.id,
         category: file.category,
         mesh: read_ply(&dir.join(&file.mesh))?,
-        parts: read_ply(&dir.join(&file.parts))?.components(),
+        parts: read_parts_ply(&dir.join(&file.parts))?,
         mass: file.mass,
         friction: file.friction,
     })

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Scene, SceneError, SceneObject, SceneSource, Table};
 use crate::math::{Isometry3, Real, Translation3, UnitQuaternion};
-use crate::mesh::{read_ply, write_ply};
+use crate::mesh::{read_parts_ply, read_ply, write_parts_ply, write_ply};
 use crate::objects::{Category, ObjectModel};
 
 /// The `format` field of every scene file.
@@ -76,11 +76,7 @@ pub fn save_scene(scene: &Scene, dir: &Path) -> Result<PathBuf, SceneError> {
             write_ply(&dir.join(&mesh), &m.mesh)?;
         }
         if !dir.join(&parts).exists() {
-            let mut all = crate::mesh::TriMesh::default();
-            // Written in the vertex order that reading them back (by components) produces, so a
-            // loaded scene saves to the same bytes.
-            m.parts.iter().flat_map(|p| p.components()).for_each(|p| all.append(&p));
-            write_ply(&dir.join(&parts), &all)?;
+            write_parts_ply(&dir.join(&parts), &m.parts)?;
         }
         objects.push(ObjectEntry {
             object: m.id.clone(),
@@ -184,12 +180,12 @@ fn load_scene_cached(path: &Path, cache: &mut HashMap<PathBuf, Arc<ObjectModel>>
             Some(m) => m.clone(),
             None => {
                 let mesh = read_ply(&mesh_path).map_err(|err| fmt(&field("mesh"), err.to_string()))?;
-                let parts = read_ply(&dir.join(&e.parts)).map_err(|err| fmt(&field("parts"), err.to_string()))?;
+                let parts = read_parts_ply(&dir.join(&e.parts)).map_err(|err| fmt(&field("parts"), err.to_string()))?;
                 let m = Arc::new(ObjectModel {
                     id: e.object.clone(),
                     category: e.category,
                     mesh,
-                    parts: parts.components(),
+                    parts,
                     mass: e.mass,
                     friction: e.friction,
                 });
