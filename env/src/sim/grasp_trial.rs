@@ -1,6 +1,8 @@
 //! One grasp trial: plan, check, approach, close, lift, (shake), judge. Each trial restores a
 //! snapshot of the scene + gripper world instead of rebuilding it.
 
+use std::sync::Arc;
+
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d::prelude::*;
@@ -85,9 +87,9 @@ impl WorldSnapshot {
 /// println!("{:?}", outcome.failure_reason);
 /// # }
 /// ```
-pub struct GraspWorld<'a> {
-    scene: &'a Scene,
-    gripper: &'a GripperModel,
+pub struct GraspWorld {
+    scene: Arc<Scene>,
+    gripper: Arc<GripperModel>,
     config: GraspConfig,
     snapshot: WorldSnapshot,
     table: ColliderHandle,
@@ -100,9 +102,10 @@ pub struct GraspWorld<'a> {
     collision: CollisionScene,
 }
 
-impl<'a> GraspWorld<'a> {
+impl GraspWorld {
     /// Builds the scene's world, adds the gripper parked far above it, and captures the state.
-    pub fn new(scene: &'a Scene, gripper: &'a GripperModel, config: &GraspConfig) -> Result<GraspWorld<'a>, SimError> {
+    /// The world owns (cheap, shared) copies of both, so it can live in a Python object.
+    pub fn new(scene: &Scene, gripper: &GripperModel, config: &GraspConfig) -> Result<GraspWorld, SimError> {
         config.validate()?;
         let sw = SceneWorld::build(scene, &config.world)?;
         let SceneWorld { mut world, table, bodies: object_bodies, colliders: object_colliders } = sw;
@@ -186,8 +189,8 @@ impl<'a> GraspWorld<'a> {
             statics.push((from_glam_pose(c.position()), c.shared_shape().clone()));
         }
         Ok(GraspWorld {
-            scene,
-            gripper,
+            scene: Arc::new(scene.clone()),
+            gripper: Arc::new(gripper.clone()),
             config: config.clone(),
             snapshot: WorldSnapshot::capture(&world),
             table,
@@ -200,9 +203,24 @@ impl<'a> GraspWorld<'a> {
         })
     }
 
+    /// The scene this world was built from.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The gripper in this world.
+    pub fn gripper(&self) -> &GripperModel {
+        &self.gripper
+    }
+
+    /// The trial settings this world was built with.
+    pub fn config(&self) -> &GraspConfig {
+        &self.config
+    }
+
     /// Runs one trial on object `target` with the planner and tracking noise seeded by `seed`.
     pub fn run(&self, grasp: &Grasp, target: usize, seed: u64) -> Result<Outcome, SimError> {
-        let (g, cfg) = (self.gripper, &self.config);
+        let (g, cfg) = (&*self.gripper, &self.config);
         self.check_grasp(grasp, target)?;
         let q_pre = g.drive_for_width((grasp.width + cfg.width_margin).min(g.manifest.max_width));
         let shape_at = |q: Real| {
@@ -359,7 +377,7 @@ impl<'a> GraspWorld<'a> {
     fn set_targets(&self, world: &mut PhysicsWorld, q: Real, dq: Real) {
         for (j, &h) in self.gripper.joints.iter().zip(&self.joints) {
             let axis = if j.kind == JointKind::Prismatic { JointAxis::LinX } else { JointAxis::AngX };
-            let (k, c) = gains(self.gripper, j);
+            let (k, c) = gains(&self.gripper, j);
             if let Some(joint) = world.impulse_joints.get_mut(h, false) {
                 let target = self.gripper.joint_value(j, q) as f32;
                 joint.data.set_motor(axis, target, (j.coupling.0 * dq) as f32, k as f32, c as f32);
