@@ -3,7 +3,7 @@ use std::path::Path;
 use rapier3d::prelude::{MassProperties, SharedShape};
 
 use super::{GripperError, GripperManifest};
-use crate::math::{Isometry3, Real, Translation3, UnitQuaternion, Vector3};
+use crate::math::{Isometry3, Real, Translation3, UnitQuaternion, Vector3, to_glam_pose};
 
 /// Density given to links without an `<inertial>`, kg/m³ (that of a light plastic finger).
 pub const DEFAULT_DENSITY: Real = 1000.0;
@@ -133,6 +133,19 @@ impl GripperModel {
             poses[j.child] = poses[j.parent] * j.origin * j.motion(self.joint_value(j, q));
         }
         poses
+    }
+
+    /// How far the fingers reach in front of the palm, m: the distance along the approach from
+    /// the TCP back to the palm's nearest collision shape (VGN's `finger_depth`, 5 cm for the
+    /// Panda). Grasps deeper than this push the palm into the object.
+    pub fn finger_depth(&self) -> Real {
+        let palm = self.tcp.inverse();
+        let front = self.links[0]
+            .shapes
+            .iter()
+            .map(|(at, s)| s.compute_aabb(&to_glam_pose(&(palm * at))).maxs.z as Real)
+            .fold(Real::NEG_INFINITY, Real::max);
+        if front.is_finite() { (-front).max(0.0) } else { 0.0 }
     }
 
     /// The value of joint `j` when the drive joint is at `q`.

@@ -40,6 +40,24 @@ impl NpyArray {
     typed_array!(from_f64, to_f64, f64, "<f8");
     typed_array!(from_u16, to_u16, u16, "<u2");
     typed_array!(from_i64, to_i64, i64, "<i8");
+    typed_array!(from_u8, to_u8, u8, "|u1");
+    typed_array!(from_u64, to_u64, u64, "<u8");
+
+    /// A numpy unicode scalar (`<U{n}`, UTF-32): strings load with `allow_pickle=False`.
+    pub fn from_str(text: &str) -> NpyArray {
+        Self::from_strs(&[], &[text])
+    }
+
+    /// A numpy unicode array of `shape`, padded to its longest string.
+    pub fn from_strs(shape: &[usize], texts: &[&str]) -> NpyArray {
+        let n = texts.iter().map(|t| t.chars().count()).max().unwrap_or(0).max(1);
+        let mut data = Vec::with_capacity(texts.len() * n * 4);
+        for t in texts {
+            let len = t.chars().count();
+            data.extend(t.chars().chain(std::iter::repeat_n('\0', n - len)).flat_map(|c| (c as u32).to_le_bytes()));
+        }
+        NpyArray { descr: format!("<U{n}"), shape: shape.to_vec(), data }
+    }
 
     /// The `.npy` file bytes (format 1.0, header padded to 64 bytes like numpy's).
     pub fn to_npy(&self) -> Vec<u8> {

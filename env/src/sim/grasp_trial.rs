@@ -222,17 +222,8 @@ impl GraspWorld {
     pub fn run(&self, grasp: &Grasp, target: usize, seed: u64) -> Result<Outcome, SimError> {
         let (g, cfg) = (&*self.gripper, &self.config);
         self.check_grasp(grasp, target)?;
-        let q_pre = g.drive_for_width((grasp.width + cfg.width_margin).min(g.manifest.max_width));
-        let shape_at = |q: Real| {
-            let poses = g.link_poses(q);
-            let mut v = Vec::new();
-            for (link, pose) in g.links.iter().zip(&poses) {
-                v.extend(link.shapes.iter().map(|(at, s)| (pose * at, s.clone())));
-            }
-            GripperShape::new(v)
-        };
-        let open_shape = shape_at(q_pre);
-        let back = |pose: &Isometry3, d: Real| pose * Translation3::new(0.0, 0.0, -d);
+        let q_pre = self.pre_shape(grasp);
+        let open_shape = self.shape_at(q_pre);
         let pregrasp = back(&grasp.pose, cfg.pregrasp_distance);
         let mut out = Outcome {
             is_success: false,
@@ -249,7 +240,7 @@ impl GraspWorld {
             o.failure_reason = Some(r);
             Ok(o)
         };
-        if open_shape.hits(&self.collision, &grasp.pose) || open_shape.hits(&self.collision, &pregrasp) {
+        if self.open_hits(&open_shape, grasp) {
             return fail(out, FailureReason::CollisionOnApproach);
         }
 
@@ -342,6 +333,34 @@ impl GraspWorld {
         Ok(out)
     }
 
+    /// Whether the gripper, pre-shaped for `grasp`, intersects the table or an object at the
+    /// grasp pose or at the pre-grasp pose: the collision pre-filter of candidate sampling, and
+    /// the first test of every trial. Exact (parry), and much cheaper than a trial.
+    pub fn collides(&self, grasp: &Grasp) -> bool {
+        self.open_hits(&self.shape_at(self.pre_shape(grasp)), grasp)
+    }
+
+    fn open_hits(&self, open_shape: &GripperShape, grasp: &Grasp) -> bool {
+        let pregrasp = back(&grasp.pose, self.config.pregrasp_distance);
+        open_shape.hits(&self.collision, &grasp.pose) || open_shape.hits(&self.collision, &pregrasp)
+    }
+
+    /// The drive value the gripper opens to before a grasp: its width plus the margin.
+    fn pre_shape(&self, grasp: &Grasp) -> Real {
+        let g = &self.gripper;
+        g.drive_for_width((grasp.width + self.config.width_margin).min(g.manifest.max_width))
+    }
+
+    /// The gripper's collision shapes in the grasp frame at drive value `q`.
+    fn shape_at(&self, q: Real) -> GripperShape {
+        let g = &self.gripper;
+        let mut v = Vec::new();
+        for (link, pose) in g.links.iter().zip(&g.link_poses(q)) {
+            v.extend(link.shapes.iter().map(|(at, s)| (pose * at, s.clone())));
+        }
+        GripperShape::new(v)
+    }
+
     fn check_grasp(&self, grasp: &Grasp, target: usize) -> Result<(), SimError> {
         let bad = |field, value: String, reason: &str| {
             Err(SimError::BadGrasp { index: 0, field, value, reason: reason.into() })
@@ -432,6 +451,11 @@ impl GraspWorld {
     fn lowest_point(&self, world: &PhysicsWorld, target: usize) -> Real {
         world.colliders[self.object_colliders[target]].compute_aabb().mins.z as Real
     }
+}
+
+/// `pose` moved back by `d` along its approach (grasp z).
+fn back(pose: &Isometry3, d: Real) -> Isometry3 {
+    pose * Translation3::new(0.0, 0.0, -d)
 }
 
 /// Motor stiffness and damping of joint `j`: the force limit is reached at a position error of
