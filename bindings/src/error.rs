@@ -1,7 +1,8 @@
 //! The one place where core errors become Python exceptions.
 
-use pyo3::exceptions::{PyException, PyFileNotFoundError, PyValueError};
+use pyo3::exceptions::{PyException, PyFileNotFoundError, PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
+use r2s2r_env::grasp::GraspError;
 use r2s2r_env::gripper::GripperError;
 use r2s2r_env::mesh::MeshError;
 use r2s2r_env::objects::ObjectError;
@@ -31,6 +32,8 @@ pub enum Error {
     Sim(SimError),
     /// A gripper URDF or manifest could not be loaded.
     Gripper(GripperError),
+    /// Grasp candidates or labels could not be made, read or written.
+    Grasp(GraspError),
     /// A bad argument from Python.
     Argument(String),
     /// Rust panicked: a bug, reported rather than crashing the interpreter.
@@ -63,6 +66,15 @@ impl From<SimError> for Error {
         Error::Sim(e)
     }
 }
+impl From<GraspError> for Error {
+    fn from(e: GraspError) -> Self {
+        match e {
+            GraspError::Sim(s) => Error::Sim(s),
+            GraspError::Sensing(s) => Error::Sensing(s),
+            other => Error::Grasp(other),
+        }
+    }
+}
 impl From<GripperError> for Error {
     fn from(e: GripperError) -> Self {
         Error::Gripper(e)
@@ -92,8 +104,11 @@ impl From<Error> for PyErr {
             {
                 PyFileNotFoundError::new_err(e_to_string(&e))
             }
-            Error::Sim(SimError::BadConfig { .. } | SimError::BadGrasp { .. }) => {
-                PyValueError::new_err(e_to_string(&e))
+            Error::Sim(SimError::BadConfig { .. } | SimError::BadGrasp { .. })
+            | Error::Grasp(GraspError::BadParameter { .. }) => PyValueError::new_err(e_to_string(&e)),
+            Error::Grasp(GraspError::Interrupted { .. }) => PyKeyboardInterrupt::new_err(e_to_string(&e)),
+            Error::Grasp(GraspError::Io { ref source, .. }) if is_not_found(source) => {
+                PyFileNotFoundError::new_err(e_to_string(&e))
             }
             other => R2S2RError::new_err(e_to_string(&other)),
         }
@@ -108,6 +123,7 @@ fn e_to_string(e: &Error) -> String {
         Error::Sensing(x) => x.to_string(),
         Error::Sim(x) => x.to_string(),
         Error::Gripper(x) => x.to_string(),
+        Error::Grasp(x) => x.to_string(),
         Error::Argument(x) | Error::Panic(x) => x.clone(),
     }
 }

@@ -5,6 +5,7 @@ use pyo3::prelude::*;
 
 mod detach;
 mod error;
+mod label;
 mod objects;
 mod scenes;
 mod sensing;
@@ -15,6 +16,7 @@ mod sim;
 fn _r2s2r(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     error::register(m)?;
+    label::register(m)?;
     objects::register(m)?;
     scenes::register(m)?;
     sensing::register(m)?;

@@ -9,6 +9,7 @@ use super::noise::{Stream, gamma, standard_normal, stream_rng};
 
 /// Knobs of the dex model; the defaults are GIGA's.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct GammaParams {
     /// Shape k of the Gamma multiplier (default 1000, ≥ 1).
     pub shape: f64,

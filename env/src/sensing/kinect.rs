@@ -21,6 +21,7 @@ const PATTERN_SEED: u64 = 0x5EED_D075;
 
 /// Knobs of the SimKinect model; the defaults are the reference's.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct KinectParams {
     /// Focal length used for disparity, pixels (default 480).
     pub focal_length: f64,

@@ -18,6 +18,7 @@ pub const OBSERVATION_FORMAT_VERSION: i64 = 1;
 
 /// How to observe a scene.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct ObserveParams {
     /// Where the cameras stand (default: a ring of 6 at radius 0.6 m, height 0.5 m).
     pub rig: CameraRig,

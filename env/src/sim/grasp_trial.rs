@@ -27,6 +27,8 @@ const MIN_LINK_MASS: f32 = 0.05;
 /// Motor damping over stiffness, s (the peers' kd/kp). Much more damping makes rapier's
 /// ForceBased motor a soft constraint that squeezes with a few newtons instead of the cap.
 const DAMPING_RATIO: Real = 0.01;
+/// Longest wait for the scene's objects to fall asleep before the snapshot, s.
+const SLEEP_WAIT: Real = 4.0;
 
 /// Every part of a rapier world that carries state; the pipelines are workspaces and start fresh.
 #[derive(Clone)]
@@ -95,6 +97,8 @@ pub struct GraspWorld {
     table: ColliderHandle,
     object_bodies: Vec<RigidBodyHandle>,
     object_colliders: Vec<ColliderHandle>,
+    /// Object poses in the snapshot, after the wait for sleep: what neighbours are judged against.
+    rest_poses: Vec<Isometry3>,
     link_bodies: Vec<RigidBodyHandle>,
     joints: Vec<ImpulseJointHandle>,
     /// Which finger (0 or 1) each link belongs to, if any.
@@ -183,6 +187,16 @@ impl GraspWorld {
                 link = gripper.joints.iter().find(|j| j.child == link).map_or(0, |j| j.parent);
             }
         }
+        // Let the resting objects fall asleep before the snapshot, so a trial simulates only
+        // what the gripper touches (contact wakes a body). rapier sleeps a body after 2 s at
+        // rest; objects that never settle stay awake and are simulated as before.
+        for _ in 0..(SLEEP_WAIT / config.world.dt as Real) as usize {
+            if object_bodies.iter().all(|h| world.bodies[*h].is_sleeping()) {
+                break;
+            }
+            world.step();
+        }
+        let rest_poses = object_bodies.iter().map(|h| from_glam_pose(world.bodies[*h].position())).collect();
         let mut statics: Vec<(Isometry3, SharedShape)> = Vec::new();
         for &h in std::iter::once(&table).chain(&object_colliders) {
             let c = &world.colliders[h];
@@ -193,6 +207,7 @@ impl GraspWorld {
             gripper: Arc::new(gripper.clone()),
             config: config.clone(),
             snapshot: WorldSnapshot::capture(&world),
+            rest_poses,
             table,
             object_bodies,
             object_colliders,
@@ -315,12 +330,12 @@ impl GraspWorld {
             }
         }
         out.target_height = self.lowest_point(&world, target);
-        for (i, obj) in self.scene.objects.iter().enumerate().filter(|(i, _)| *i != target) {
+        for (i, rest) in self.rest_poses.iter().enumerate().filter(|(i, _)| *i != target) {
             let now = from_glam_pose(world.bodies[self.object_bodies[i]].position());
-            let tilt = tilt_between(&obj.pose.rotation, &now.rotation);
+            let tilt = tilt_between(&rest.rotation, &now.rotation);
             out.max_neighbour_tilt = out.max_neighbour_tilt.max(tilt);
             out.max_neighbour_shift =
-                out.max_neighbour_shift.max((now.translation.vector - obj.pose.translation.vector).norm());
+                out.max_neighbour_shift.max((now.translation.vector - rest.translation.vector).norm());
         }
         let held = out.target_height > cfg.hold_height && self.touch_sides(&world, target_col) == [true, true];
         if !held {

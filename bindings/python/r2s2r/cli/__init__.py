@@ -9,12 +9,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from r2s2r.cli import bench, demo, objects, observe, scenes
+from r2s2r.cli import bench, demo, label, objects, observe, scenes
 
 VERBS = {
     "objects": objects,
     "scenes": scenes,
     "observe": observe,
+    "label": label,
     "bench": bench,
     "demo": demo,
 }
