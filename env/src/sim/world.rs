@@ -57,6 +57,10 @@ impl SceneWorld {
         ip.contact_softness.natural_frequency = params.contact_frequency;
         ip.static_contact_softness.natural_frequency = 2.0 * params.contact_frequency;
         ip.num_solver_iterations = params.solver_iterations;
+        // rapier 0.36 sweeps every "fast" dynamic body each step, and rebuilds the mass
+        // properties of each convex piece to do it: two thirds of a mug trial's time. Nothing in
+        // a grasp moves more than a millimetre a step, so there is nothing to tunnel.
+        ip.max_ccd_substeps = 0;
 
         let [hx, hy] = scene.table.half_extents;
         let h = params.table_half_thickness;
