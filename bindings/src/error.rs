@@ -2,6 +2,7 @@
 
 use pyo3::exceptions::{PyException, PyFileNotFoundError, PyValueError};
 use pyo3::prelude::*;
+use r2s2r_env::env::EnvError;
 use r2s2r_env::gripper::GripperError;
 use r2s2r_env::mesh::MeshError;
 use r2s2r_env::objects::ObjectError;
@@ -31,6 +32,8 @@ pub enum Error {
     Sim(SimError),
     /// A gripper URDF or manifest could not be loaded.
     Gripper(GripperError),
+    /// The Gymnasium env refused a parameter, an action or a call order.
+    Env(EnvError),
     /// A bad argument from Python.
     Argument(String),
     /// Rust panicked: a bug, reported rather than crashing the interpreter.
@@ -69,6 +72,19 @@ impl From<GripperError> for Error {
     }
 }
 
+impl From<EnvError> for Error {
+    fn from(e: EnvError) -> Self {
+        // Errors of the stages below keep their own mapping (FileNotFoundError and so on).
+        match e {
+            EnvError::Scene(x) => Error::Scene(x),
+            EnvError::Sensing(x) => Error::Sensing(x),
+            EnvError::Sim(x) => Error::Sim(x),
+            EnvError::Gripper(x) => Error::Gripper(x),
+            other => Error::Env(other),
+        }
+    }
+}
+
 fn is_not_found(e: &std::io::Error) -> bool {
     e.kind() == std::io::ErrorKind::NotFound
 }
@@ -92,6 +108,7 @@ impl From<Error> for PyErr {
             {
                 PyFileNotFoundError::new_err(e_to_string(&e))
             }
+            Error::Env(EnvError::BadParameter { .. } | EnvError::BadAction { .. }) => PyValueError::new_err(e_to_string(&e)),
             Error::Sim(SimError::BadConfig { .. } | SimError::BadGrasp { .. }) => {
                 PyValueError::new_err(e_to_string(&e))
             }
@@ -108,6 +125,7 @@ fn e_to_string(e: &Error) -> String {
         Error::Sensing(x) => x.to_string(),
         Error::Sim(x) => x.to_string(),
         Error::Gripper(x) => x.to_string(),
+        Error::Env(x) => x.to_string(),
         Error::Argument(x) | Error::Panic(x) => x.clone(),
     }
 }

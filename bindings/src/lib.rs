@@ -4,6 +4,7 @@
 use pyo3::prelude::*;
 
 mod detach;
+mod env;
 mod error;
 mod objects;
 mod scenes;
@@ -15,6 +16,7 @@ mod sim;
 fn _r2s2r(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     error::register(m)?;
+    env::register(m)?;
     objects::register(m)?;
     scenes::register(m)?;
     sensing::register(m)?;

@@ -13,7 +13,7 @@ use r2s2r_env::sensing::{
 use crate::detach::run;
 use crate::error::Error;
 
-fn noise_model(noise: &str) -> Result<NoiseModel, Error> {
+pub(crate) fn noise_model(noise: &str) -> Result<NoiseModel, Error> {
     match noise {
         "none" => Ok(NoiseModel::None),
         "kinect" => Ok(NoiseModel::Kinect(KinectParams::default())),
@@ -22,7 +22,7 @@ fn noise_model(noise: &str) -> Result<NoiseModel, Error> {
     }
 }
 
-fn rig(rig: &str, cameras: usize, radius: f64, height: f64) -> Result<CameraRig, Error> {
+pub(crate) fn rig(rig: &str, cameras: usize, radius: f64, height: f64) -> Result<CameraRig, Error> {
     match rig {
         "ring" => Ok(CameraRig::Ring { count: cameras, radius, height }),
         "hemisphere" => Ok(CameraRig::Hemisphere {

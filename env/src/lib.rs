@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod env;
 pub mod gripper;
 pub mod io;
 pub mod math;

@@ -5,13 +5,29 @@ Stages, each a module mirroring a command-line verb:
 - ``r2s2r.objects``: the procedural object set (bottles, bowls, cans, mugs).
 - ``r2s2r.scenes``: tabletop scenes: sample, rearrange, load.
 - ``r2s2r.sensing``: posed depth cameras with noise, instance masks, pictures.
+- ``r2s2r.envs``: the Gymnasium envs; ``import r2s2r`` registers ``R2S2RGrasp`` (one grasp
+  per episode) and ``R2S2RClutterRemoval`` (VGN/GIGA's clutter-removal protocol).
 
 All work happens in the Rust core (``r2s2r._r2s2r``); these modules convert arguments and
 results. Errors arrive as ``ValueError`` (a bad argument), ``FileNotFoundError`` or
 ``r2s2r.R2S2RError``, with a message naming the file, the field and the value.
 """
 
+import gymnasium as _gym
+
 from r2s2r import objects, scenes, sensing
 from r2s2r._r2s2r import R2S2RError, __version__
+
+# Unversioned ids, so that gym.make("R2S2RGrasp") works as written and without a warning; the
+# protocol's version is in the env's metadata and info. A second import (importlib.reload)
+# must not register twice, which warns.
+for _id, _kwargs in (("R2S2RGrasp", {}), ("R2S2RClutterRemoval", {"clutter": True})):
+    if _id not in _gym.registry:
+        _gym.register(
+            _id,
+            entry_point="r2s2r.envs:R2S2RGraspEnv",
+            vector_entry_point="r2s2r.envs:R2S2RGraspVectorEnv",
+            kwargs=_kwargs,
+        )
 
 __all__ = ["R2S2RError", "__version__", "objects", "scenes", "sensing"]

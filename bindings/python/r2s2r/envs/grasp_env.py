@@ -1,0 +1,147 @@
+"""``R2S2RGrasp`` and ``R2S2RClutterRemoval``: Gymnasium envs over the Rust grasp simulator."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from r2s2r.envs import _core
+
+#: Version of the benchmark protocol (success rule, action and observation meaning).
+PROTOCOL_VERSION = 1
+
+
+class R2S2RGraspEnv(gym.Env):
+    """One grasp attempt in one tabletop scene, executed by a floating parallel-jaw gripper in
+    rapier (plan, approach, close with force-limited fingers, lift 20 cm, judge).
+
+    ## Description
+    ``reset`` draws a scene from the scene set (seeded), builds its variant (original, or its
+    objects rearranged), chooses the target and observes it with posed depth cameras.
+    ``step(action)`` executes the grasp and ends the episode. With ``clutter=True``
+    (``R2S2RClutterRemoval``) a successful grasp removes its object and attempts continue.
+
+    ## Action Space
+    ``Box(-1, 1, (8,), float32)``:
+
+    | Num | Action | Mapping |
+    |---|---|---|
+    | 0-2 | TCP position x, y, z | linear onto the workspace box: -1 = min, +1 = max (default (-0.35, -0.35, -0.05) to (0.35, 0.35, 0.45) m) |
+    | 3-6 | orientation quaternion qx, qy, qz, qw (scalar last) | normalized; norm < 1e-6 means top-down (approach -z, closing along x) |
+    | 7 | opening width | linear onto [0, the gripper's max width] |
+
+    The grasp frame is the design's: origin at the TCP between the fingertips, z the approach
+    direction, x the closing direction. Components outside [-1, 1] are clipped. NaN or
+    infinite components raise ``ValueError`` naming the component. ``env.unwrapped.grasp_to_action``
+    turns a 4x4 grasp pose and a width into an action.
+
+    ## Observation Space
+    A ``Dict``, by ``obs_mode``; ids are 0 background, 65535 table, object index + 1 (stable
+    while clutter removal takes objects away):
+
+    | obs_mode | Key | Shape | dtype | Min | Max |
+    |---|---|---|---|---|---|
+    | depth | depth (z-depth, m, 0 = no measurement) | (views, H, W) | float32 | 0 | 100 |
+    | depth | segmentation | (views, H, W) | uint16 | 0 | 65535 |
+    | depth | intrinsics (K), extrinsics (camera to world, OpenCV axes) | (views, 3, 3), (views, 4, 4) | float32 | -1e6 | 1e6 |
+    | pointcloud | points (world frame, inside the workspace) | (points, 3) | float32 | workspace min | workspace max |
+    | pointcloud | segmentation | (points,) | uint16 | 0 | 65535 |
+    | tsdf | tsdf (VGN's grid: 0.5 at the surface, 0 unobserved) | (r, r, r) | float32 | 0 | 1 |
+    | tsdf | segmentation (majority id of the voxel's points) | (r, r, r) | uint16 | 0 | 65535 |
+    | all | target (its instance id; 0 under ``target="any"``) | (1,) | int32 | 0 | most objects in a scene |
+
+    Defaults: 3 cameras on a ring (radius 0.6 m, height 0.5 m) at 320 x 240 pixels, no noise.
+    That is ``r2s2r observe``'s camera at half resolution and half the views: a quarter of the
+    rays per view, and between them the three see every object of the shipped scenes.
+
+    ## Rewards
+    1.0 when the grasp succeeds (the judged object is held above 10 cm after the lift and no
+    neighbour tilted more than 15 degrees or moved more than 2 cm), else 0.0.
+
+    ## Starting State
+    A scene drawn uniformly from the split with ``self.np_random``; the episode seed in
+    ``info["episode_seed"]`` replays it. ``options`` may fix ``scene_index`` or ``scene_id``,
+    ``variant`` and ``target``.
+
+    ## Episode End
+    1. Termination: the grasp was executed (``R2S2RGrasp``; every episode is one step).
+    2. Termination (clutter removal): the scene is cleared, or no remaining object is visible.
+    3. Truncation (clutter removal): ``max_failures`` failed attempts in a row (VGN's 2), or
+       ``max_attempts`` attempts (0 = twice the objects).
+
+    A single-grasp episode's final observation repeats the reset's (nothing is rendered again).
+
+    ## Info
+    ``is_success``, ``failure_reason`` (None, ``collision_on_approach``, ``planning_failure``,
+    ``empty``, ``slip``, ``neighbour_disturbed``), ``grasped_object_id`` (instance id, 0 = none),
+    ``judged_object_id``, ``neighbours_disturbed``, ``scene_id``, ``scene_index``, ``split``,
+    ``variant``, ``episode_seed``, ``target_id``, ``objects_left``, ``attempts``,
+    ``protocol_version`` and the trial's measurements (``grasp_width``, ``target_height``, ...).
+
+    ## Arguments
+    | Parameter | Type | Default | Description |
+    |---|---|---|---|
+    | scenes | str | "default" | a scene directory, or the shipped set |
+    | split | str | "test" | ``dir/split/``, else the scenes named ``split_*``; "all" keeps every scene |
+    | variant | str | "original" | "original" or "rearranged" (same objects, new poses seeded per episode) |
+    | replica | str or None | None | a directory of replicas (scenes whose ``source.scene`` names a scene of the set): grasps run in the replica, the cameras observe the scene; original variant only |
+    | gripper | str | "panda" | a shipped gripper (panda, xarm, robotiq_2f85) or a folder with a URDF and manifest.json |
+    | obs_mode | str | "depth" | "depth", "pointcloud" or "tsdf" |
+    | cameras | str | "ring" | "ring", "hemisphere" or "side" (GIGA's single view) |
+    | num_cameras, camera_radius, camera_height | int, float, float | 3, 0.6, 0.5 | the rig, m |
+    | image_size | (int, int) | (320, 240) | width, height; 57.8 degree horizontal field of view |
+    | noise, noise_level | str, float | "none", 1.0 | "none", "kinect" (SimKinect, the paper's) or "gamma" (GIGA) |
+    | planner_noise | float | 1.0 | scale of the planner's tracking noise; 0 = deterministic trials |
+    | target | str | "any" | "any" (the object nearest the TCP), "random" or "nearest_centre" |
+    | points, tsdf_resolution | int, int | 4096, 40 | point-cloud size; TSDF voxels per edge over the workspace |
+    | workspace | 6 floats | see above | min xyz, max xyz, m |
+    | grasp_config | dict | {} | ``GraspConfig`` fields (``lift_height``, ``shake_cycles``, ...) |
+    | clutter, max_attempts, max_failures | bool, int, int | False, 0, 2 | the clutter-removal protocol |
+    | render_mode | str | None | "rgb_array" (oblique and top views, uint8 (h, 2w, 3)) or "depth_array" (first camera, (H, W)) |
+    | render_size | (int, int) | (320, 240) | size of each rgb_array view |
+
+    >>> import gymnasium as gym, r2s2r
+    >>> env = gym.make("R2S2RGrasp", obs_mode="tsdf")
+    >>> obs, info = env.reset(seed=0)
+    >>> obs["tsdf"].shape
+    (40, 40, 40)
+
+    ## Version History
+    * protocol 1: first version.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 4, "protocol_version": PROTOCOL_VERSION}
+
+    def __init__(self, render_mode: str | None = None, render_size: tuple[int, int] = (320, 240), **kwargs):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: {render_mode!r}, expected one of {self.metadata['render_modes']} or None")
+        self.render_mode = render_mode
+        self._render_size = tuple(int(v) for v in render_size)
+        self._core = _core.build(1, **kwargs)
+        self._spec = self._core.spec()
+        self.observation_space = _core.observation_space(self._spec)
+        self.action_space = _core.action_space()
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        episode_seed = int(self.np_random.integers(0, 2**63))
+        obs, infos = self._core.reset([0], [episode_seed], **_core.reset_options(options))
+        return {k: v[0] for k, v in obs.items()}, infos[0]
+
+    def step(self, action):
+        obs, reward, terminated, truncated, infos = self._core.step(_core.action_rows(action, 1))
+        return {k: v[0] for k, v in obs.items()}, float(reward[0]), bool(terminated[0]), bool(truncated[0]), infos[0]
+
+    def render(self):
+        if self.render_mode == "rgb_array":
+            return self._core.render_rgb(0, *self._render_size)
+        if self.render_mode == "depth_array":
+            return self._core.render_depth(0)
+        return None
+
+    def grasp_to_action(self, pose, width: float) -> np.ndarray:
+        """The action of a grasp: ``pose`` a 4x4 matrix (m; z = approach, x = closing), ``width`` m."""
+        m = np.asarray(pose, dtype=np.float64)
+        if m.shape != (4, 4):
+            raise ValueError(f"pose: expected a 4x4 matrix, got shape {m.shape}")
+        return np.asarray(self._core.grasp_to_action(m.ravel().tolist(), float(width)), dtype=np.float32)

@@ -1,0 +1,100 @@
+"""The native vector env: N grasp envs stepped in parallel in Rust (rayon), one call per step."""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.utils import seeding
+from gymnasium.vector.utils import batch_space
+
+from r2s2r.envs import _core
+from r2s2r.envs.grasp_env import PROTOCOL_VERSION, R2S2RGraspEnv
+
+
+class R2S2RGraspVectorEnv(VectorEnv):
+    """``num_envs`` copies of :class:`R2S2RGraspEnv` (same keyword arguments) behind one Rust
+    batch. Every step runs all grasps in parallel; finished sub-envs reset in the same step
+    (``AutoresetMode.SAME_STEP``), their last observation and info under
+    ``info["final_obs"]`` and ``info["final_info"]``. Sub-env i is seeded with ``seed + i``.
+    """
+
+    metadata = {
+        "render_modes": ["rgb_array", "depth_array"],
+        "render_fps": 4,
+        "autoreset_mode": AutoresetMode.SAME_STEP,
+        "protocol_version": PROTOCOL_VERSION,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 2,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (320, 240),
+        max_episode_steps: int | None = None,
+        **kwargs,
+    ):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: {render_mode!r}, expected one of {self.metadata['render_modes']} or None")
+        if max_episode_steps is not None:
+            raise ValueError("max_episode_steps: episodes end by the task's own rules; leave it None")
+        self.num_envs = int(num_envs)
+        self.render_mode = render_mode
+        self._render_size = tuple(int(v) for v in render_size)
+        self._core = _core.build(self.num_envs, **kwargs)
+        spec = self._core.spec()
+        self.single_observation_space = _core.observation_space(spec)
+        self.single_action_space = _core.action_space()
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._rngs: list[np.random.Generator] = [seeding.np_random()[0] for _ in range(self.num_envs)]
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed: {len(seeds)} seeds for {self.num_envs} envs")
+            # Each sub-env's stream is the one R2S2RGraspEnv.reset(seed=s) starts: the same episodes.
+            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        mask = None if options is None else options.get("reset_mask")
+        idx = list(range(self.num_envs)) if mask is None else [int(i) for i in np.flatnonzero(mask)]
+        obs, infos = self._core.reset(idx, self._draw(idx), **_core.reset_options(options))
+        return obs, self._merge(infos, idx)
+
+    def step(self, actions):
+        obs, reward, terminated, truncated, infos = self._core.step(_core.action_rows(actions, self.num_envs))
+        done = [int(i) for i in np.flatnonzero(terminated | truncated)]
+        running = [i for i in range(self.num_envs) if i not in set(done)]
+        info = self._merge([infos[i] for i in running], running)
+        if done:
+            # As SyncVectorEnv does under SAME_STEP: a finished sub-env reports its reset's
+            # observation and info, and the step's under final_obs and final_info.
+            new_obs, new_infos = self._core.reset(done, self._draw(done))
+            info["final_obs"] = np.full(self.num_envs, None, dtype=object)
+            info["final_info"] = np.full(self.num_envs, None, dtype=object)
+            for j, i in enumerate(done):
+                info["final_obs"][i] = {k: v[i].copy() for k, v in obs.items()}
+                info["final_info"][i] = infos[i]
+                for k, v in new_obs.items():
+                    obs[k][i] = v[j]
+            info = self._merge(new_infos, done, info)
+        return obs, reward, terminated, truncated, info
+
+    def render(self):
+        if self.render_mode == "rgb_array":
+            return tuple(self._core.render_rgb(i, *self._render_size) for i in range(self.num_envs))
+        if self.render_mode == "depth_array":
+            return tuple(self._core.render_depth(i) for i in range(self.num_envs))
+        return None
+
+    def _draw(self, idx) -> list[int]:
+        return [int(self._rngs[i].integers(0, 2**63)) for i in idx]
+
+    def _merge(self, infos: list[dict], idx, into: dict | None = None) -> dict:
+        out = {} if into is None else into
+        for info, i in zip(infos, idx, strict=True):
+            out = self._add_info(out, info, i)
+        return out
+
+
+# Keeps the two classes' arguments documented in one place.
+R2S2RGraspVectorEnv.__init__.__doc__ = R2S2RGraspEnv.__doc__

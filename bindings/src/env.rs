@@ -1,0 +1,356 @@
+//! `r2s2r.envs`: the Gymnasium env's core, a batch of [`GraspEnv`]s behind one Python object.
+//! The single env is a batch of one; the native vector env steps the whole batch in parallel.
+
+use std::path::PathBuf;
+
+use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::{IntoPyArray, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use r2s2r_env::env::{
+    ACTION_LEN, ClutterParams, EnvError, EnvInfo, EnvObservation, EnvParams, GraspEnv, ObsMode, ObsParams,
+    PROTOCOL_VERSION, ResetOptions, SceneSet, StepResult, Workspace, encode_grasp, reset_many, step_many,
+};
+use r2s2r_env::gripper::GripperModel;
+use r2s2r_env::sensing::{CameraRig, Intrinsics};
+use r2s2r_env::sim::{Grasp, GraspConfig};
+
+use crate::detach::run;
+use crate::error::Error;
+
+/// A batch of grasp envs over one scene set, sharing scenes, gripper and caches.
+#[pyclass(module = "r2s2r._r2s2r", name = "GraspEnvs")]
+pub struct PyGraspEnvs {
+    envs: Vec<GraspEnv>,
+}
+
+fn array<'py, T: numpy::Element>(py: Python<'py>, shape: &[usize], data: Vec<T>) -> PyResult<Bound<'py, PyAny>> {
+    let a = ArrayD::from_shape_vec(IxDyn(shape), data)
+        .map_err(|e| Error::Argument(format!("observation arrays {shape:?}: {e}")))?;
+    Ok(a.into_pyarray(py).into_any())
+}
+
+impl PyGraspEnvs {
+    fn first(&self) -> &GraspEnv {
+        &self.envs[0]
+    }
+
+    fn env(&self, index: usize) -> PyResult<&GraspEnv> {
+        self.envs
+            .get(index)
+            .ok_or_else(|| Error::Argument(format!("index: value {index}: the batch has {} envs", self.envs.len())).into())
+    }
+
+    /// Stacks observations into the arrays of the batched observation space.
+    fn stack<'py>(&self, py: Python<'py>, obs: Vec<EnvObservation>) -> PyResult<Bound<'py, PyDict>> {
+        let e = self.first();
+        let p = &e.params().obs;
+        let (m, k) = (obs.len(), e.cameras().len());
+        let (w, h) = (p.intrinsics.width, p.intrinsics.height);
+        let d = PyDict::new(py);
+        let target: Vec<i32> = obs.iter().map(|o| o.target as i32).collect();
+        let take = |f: fn(&EnvObservation) -> &Vec<f32>| obs.iter().flat_map(|o| f(o).iter().copied()).collect();
+        let seg: Vec<u16> = obs.iter().flat_map(|o| o.segmentation.iter().copied()).collect();
+        match p.mode {
+            ObsMode::Depth => {
+                d.set_item("depth", array(py, &[m, k, h, w], take(|o| &o.depth))?)?;
+                d.set_item("segmentation", array(py, &[m, k, h, w], seg)?)?;
+                let intr: Vec<f32> = e
+                    .cameras()
+                    .iter()
+                    .flat_map(|c| c.intrinsics.matrix().into_iter().flatten().map(|x| x as f32))
+                    .collect();
+                let extr: Vec<f32> = e
+                    .cameras()
+                    .iter()
+                    .flat_map(|c| c.extrinsic_matrix().into_iter().flatten().map(|x| x as f32))
+                    .collect();
+                d.set_item("intrinsics", array(py, &[m, k, 3, 3], intr.repeat(m))?)?;
+                d.set_item("extrinsics", array(py, &[m, k, 4, 4], extr.repeat(m))?)?;
+            }
+            ObsMode::Pointcloud => {
+                d.set_item("points", array(py, &[m, p.points, 3], take(|o| &o.points))?)?;
+                d.set_item("segmentation", array(py, &[m, p.points], seg)?)?;
+            }
+            ObsMode::Tsdf => {
+                let r = p.tsdf_resolution;
+                d.set_item("tsdf", array(py, &[m, r, r, r], take(|o| &o.tsdf))?)?;
+                d.set_item("segmentation", array(py, &[m, r, r, r], seg)?)?;
+            }
+        }
+        d.set_item("target", array(py, &[m, 1], target)?)?;
+        Ok(d)
+    }
+}
+
+fn info_dict<'py>(py: Python<'py>, info: &EnvInfo) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("scene_id", &info.scene_id)?;
+    d.set_item("scene_index", info.scene_index)?;
+    d.set_item("split", &info.split)?;
+    d.set_item("variant", info.variant.name())?;
+    d.set_item("episode_seed", info.episode_seed)?;
+    d.set_item("target_id", info.target)?;
+    d.set_item("objects_left", info.objects_left)?;
+    d.set_item("attempts", info.attempts)?;
+    d.set_item("protocol_version", PROTOCOL_VERSION)?;
+    Ok(d)
+}
+
+fn step_info<'py>(py: Python<'py>, r: &StepResult) -> PyResult<Bound<'py, PyDict>> {
+    let d = info_dict(py, &r.info)?;
+    let o = &r.outcome;
+    d.set_item("is_success", o.is_success)?;
+    d.set_item("failure_reason", o.failure_reason.map(|f| f.name()))?;
+    d.set_item("grasped_object_id", r.grasped_object_id)?;
+    d.set_item("judged_object_id", r.judged_object_id)?;
+    d.set_item("neighbours_disturbed", r.neighbours_disturbed)?;
+    d.set_item("grasp_width", o.width)?;
+    d.set_item("target_height", o.target_height)?;
+    d.set_item("max_neighbour_tilt", o.max_neighbour_tilt)?;
+    d.set_item("max_neighbour_shift", o.max_neighbour_shift)?;
+    d.set_item("path_length", o.path_length)?;
+    Ok(d)
+}
+
+fn first_error<T>(results: Vec<Result<T, EnvError>>) -> Result<Vec<T>, Error> {
+    results.into_iter().collect::<Result<Vec<T>, EnvError>>().map_err(Error::from)
+}
+
+#[pymethods]
+impl PyGraspEnvs {
+    /// Loads the scene set and the gripper and builds `num_envs` envs over them.
+    ///
+    /// Args:
+    ///     scenes: a scene directory; split: its split ("train", "test" or "all").
+    ///     urdf, manifest, package_root: the gripper.
+    ///     num_envs: batch size (1 for the single env).
+    ///     replica: a directory of replicas of the scenes (grasps run in them), or None.
+    ///     variant: "original" or "rearranged"; target: "any", "random" or "nearest_centre".
+    ///     obs_mode: "depth", "pointcloud" or "tsdf".
+    ///     rig, cameras, camera_radius, camera_height: the camera rig ("ring", "hemisphere"
+    ///         or "side"), its camera count and placement, m.
+    ///     image_width, image_height: pixels (57.8° horizontal field of view).
+    ///     noise, noise_level: "none", "kinect" or "gamma", and its strength.
+    ///     planner_noise: the planner's noise scale (0 = deterministic trials).
+    ///     points, tsdf_resolution: point-cloud size and TSDF voxels per edge.
+    ///     clutter: run the clutter-removal protocol; max_attempts (0 = twice the objects),
+    ///         max_failures: its limits.
+    ///     workspace: [xmin, ymin, zmin, xmax, ymax, zmax] m, or None for the default.
+    ///     grasp_config: GraspConfig fields as JSON.
+    #[new]
+    #[pyo3(signature = (scenes, split, urdf, manifest, package_root, *, num_envs=1, replica=None,
+        variant="original", target="any", obs_mode="depth", rig="ring", cameras=3, camera_radius=0.6,
+        camera_height=0.5, image_width=320, image_height=240, noise="none", noise_level=1.0,
+        planner_noise=1.0, points=4096, tsdf_resolution=40, clutter=false, max_attempts=0, max_failures=2,
+        workspace=None, grasp_config="{}"))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        scenes: PathBuf,
+        split: String,
+        urdf: PathBuf,
+        manifest: PathBuf,
+        package_root: Option<PathBuf>,
+        num_envs: usize,
+        replica: Option<PathBuf>,
+        variant: &str,
+        target: &str,
+        obs_mode: &str,
+        rig: &str,
+        cameras: usize,
+        camera_radius: f64,
+        camera_height: f64,
+        image_width: usize,
+        image_height: usize,
+        noise: &str,
+        noise_level: f64,
+        planner_noise: f64,
+        points: usize,
+        tsdf_resolution: usize,
+        clutter: bool,
+        max_attempts: usize,
+        max_failures: u32,
+        workspace: Option<Vec<f64>>,
+        grasp_config: &str,
+    ) -> PyResult<Self> {
+        if !(1..=4096).contains(&num_envs) {
+            return Err(Error::Argument(format!("num_envs: value {num_envs}: must be 1-4096")).into());
+        }
+        let mut grasp: GraspConfig =
+            serde_json::from_str(grasp_config).map_err(|e| Error::Argument(format!("grasp_config: {e}")))?;
+        grasp.planner.noise_scale = planner_noise;
+        let workspace = match workspace.as_deref() {
+            None => Workspace::default(),
+            Some(&[a, b, c, d, e, f]) => Workspace { min: [a, b, c], max: [d, e, f] },
+            Some(v) => {
+                return Err(Error::Argument(format!("workspace: {v:?}: expected 6 numbers (min xyz, max xyz)")).into());
+            }
+        };
+        let rig: CameraRig = crate::sensing::rig(rig, cameras, camera_radius, camera_height)?;
+        let fov = Intrinsics::default().horizontal_fov();
+        let params = EnvParams {
+            variant: variant.parse().map_err(Error::from)?,
+            target: target.parse().map_err(Error::from)?,
+            obs: ObsParams {
+                mode: obs_mode.parse().map_err(Error::from)?,
+                rig,
+                intrinsics: Intrinsics::from_fov(image_width, image_height, fov),
+                noise: crate::sensing::noise_model(noise)?,
+                level: noise_level,
+                points,
+                tsdf_resolution,
+            },
+            grasp,
+            workspace,
+            clutter: clutter.then_some(ClutterParams { max_consecutive_failures: max_failures, max_attempts }),
+            ..EnvParams::default()
+        };
+        let envs = run(py, move || {
+            let set = SceneSet::load(&scenes, &split, replica.as_deref())?;
+            let gripper = GripperModel::load(&urdf, &manifest, package_root.as_deref())?;
+            let first = GraspEnv::new(set, gripper, params)?;
+            let mut envs: Vec<GraspEnv> = (1..num_envs).map(|_| first.sibling()).collect();
+            envs.insert(0, first);
+            Ok(envs)
+        })?;
+        Ok(PyGraspEnvs { envs })
+    }
+
+    /// Everything the Python side needs to build its spaces.
+    ///
+    /// Returns:
+    ///     dict: num_envs, obs_mode, views, width, height, points, tsdf_resolution,
+    ///     max_objects, max_width (m), workspace_min/max (m), scene_ids, split, gripper,
+    ///     clutter, protocol_version.
+    fn spec<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let e = self.first();
+        let p = e.params();
+        let d = PyDict::new(py);
+        d.set_item("num_envs", self.envs.len())?;
+        d.set_item("obs_mode", p.obs.mode.name())?;
+        d.set_item("views", e.cameras().len())?;
+        d.set_item("width", p.obs.intrinsics.width)?;
+        d.set_item("height", p.obs.intrinsics.height)?;
+        d.set_item("points", p.obs.points)?;
+        d.set_item("tsdf_resolution", p.obs.tsdf_resolution)?;
+        d.set_item("max_objects", e.scene_set().max_objects())?;
+        d.set_item("max_width", e.gripper().manifest.max_width)?;
+        d.set_item("workspace_min", p.workspace.min.to_vec())?;
+        d.set_item("workspace_max", p.workspace.max.to_vec())?;
+        let ids: Vec<&str> = e.scene_set().scenes.iter().map(|s| s.id.as_str()).collect();
+        d.set_item("scene_ids", ids)?;
+        d.set_item("split", &e.scene_set().split)?;
+        d.set_item("gripper", &e.gripper().manifest.name)?;
+        d.set_item("clutter", p.clutter.is_some())?;
+        d.set_item("protocol_version", PROTOCOL_VERSION)?;
+        Ok(d)
+    }
+
+    /// Resets the envs `indices` with `seeds` (one each); returns the stacked observations of
+    /// those envs (in index order) and their info dicts.
+    #[pyo3(signature = (indices, seeds, *, scene_index=None, scene_id=None, variant=None, target=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        indices: Vec<usize>,
+        seeds: Vec<u64>,
+        scene_index: Option<usize>,
+        scene_id: Option<String>,
+        variant: Option<&str>,
+        target: Option<&str>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyList>)> {
+        if indices.len() != seeds.len() || indices.iter().any(|&i| i >= self.envs.len()) {
+            return Err(Error::Argument(format!(
+                "reset: indices {indices:?} must be < {} and one per seed ({} seeds)",
+                self.envs.len(),
+                seeds.len()
+            ))
+            .into());
+        }
+        let options = ResetOptions {
+            scene_index,
+            scene_id,
+            variant: variant.map(str::parse).transpose().map_err(Error::from)?,
+            target: target.map(str::parse).transpose().map_err(Error::from)?,
+        };
+        let tasks: Vec<(usize, u64)> = indices.into_iter().zip(seeds).collect();
+        let envs = &mut self.envs;
+        let out = run(py, move || first_error(reset_many(envs, &tasks, &options)))?;
+        let infos = PyList::empty(py);
+        let mut obs = Vec::with_capacity(out.len());
+        for (o, i) in out {
+            infos.append(info_dict(py, &i)?)?;
+            obs.push(o);
+        }
+        Ok((self.stack(py, obs)?, infos))
+    }
+
+    /// Steps every env with its row of `actions` (num_envs × 8) in parallel; returns stacked
+    /// observations, rewards (1.0 on success), terminated, truncated and the info dicts.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyList>)>
+    {
+        let a = actions.as_array();
+        if a.shape() != [self.envs.len(), ACTION_LEN] {
+            return Err(Error::Argument(format!(
+                "action: shape {:?}, expected ({}, {ACTION_LEN}) (or ({ACTION_LEN},) for one env)",
+                a.shape(),
+                self.envs.len()
+            ))
+            .into());
+        }
+        let rows: Vec<Vec<f64>> = a.rows().into_iter().map(|r| r.to_vec()).collect();
+        let envs = &mut self.envs;
+        let out = run(py, move || first_error(step_many(envs, &rows)))?;
+        let m = out.len();
+        let infos = PyList::empty(py);
+        for r in &out {
+            infos.append(step_info(py, r)?)?;
+        }
+        let reward: Vec<f64> = out.iter().map(|r| if r.outcome.is_success { 1.0 } else { 0.0 }).collect();
+        let terminated: Vec<bool> = out.iter().map(|r| r.terminated).collect();
+        let truncated: Vec<bool> = out.iter().map(|r| r.truncated).collect();
+        let obs = self.stack(py, out.into_iter().map(|r| r.observation).collect())?;
+        Ok((obs, array(py, &[m], reward)?, array(py, &[m], terminated)?, array(py, &[m], truncated)?, infos))
+    }
+
+    /// Env `index`'s scene from an oblique camera and from above, side by side: uint8
+    /// (height, 2·width, 3).
+    #[pyo3(signature = (index=0, width=320, height=240))]
+    fn render_rgb<'py>(&self, py: Python<'py>, index: usize, width: usize, height: usize) -> PyResult<Bound<'py, PyAny>> {
+        if !(16..=4096).contains(&width) || !(16..=4096).contains(&height) {
+            return Err(Error::Argument(format!("width, height: values {width}, {height} must be within 16-4096")).into());
+        }
+        let env = self.env(index)?;
+        let img = run(py, || Ok(env.render_rgb(width, height)?))?;
+        array(py, &[img.height, img.width, 3], img.data)
+    }
+
+    /// Env `index`'s first camera depth in its last observation: float32 (height, width), m.
+    #[pyo3(signature = (index=0))]
+    fn render_depth<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyAny>> {
+        let env = self.env(index)?;
+        let k = env.params().obs.intrinsics;
+        let depth = env.render_depth().map_err(Error::from)?;
+        array(py, &[k.height, k.width], depth)
+    }
+
+    /// The normalized action of a grasp: `pose` a row-major 4x4 matrix (16 floats, m),
+    /// `width` m. Components outside [-1, 1] mean the grasp lies outside the workspace.
+    fn grasp_to_action(&self, pose: Vec<f64>, width: f64) -> PyResult<Vec<f64>> {
+        let g = Grasp::from_row_major(&pose, width).map_err(Error::from)?;
+        let e = self.first();
+        Ok(encode_grasp(&g, &e.params().workspace, e.gripper().manifest.max_width).to_vec())
+    }
+}
+
+/// Adds the class to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyGraspEnvs>()
+}

@@ -1,0 +1,149 @@
+//! Turning rendered views into the env's observation: noise, stable instance ids, and the
+//! point-cloud and TSDF modes.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::{EnvError, ObsMode, ObsParams, Workspace};
+use crate::sensing::{BACKGROUND_ID, Camera, DepthView, MAX_DEPTH, TABLE_ID, Tsdf, apply_noise, fuse_views, view_seed};
+
+/// One observation, laid out for numpy. Only the arrays of the env's [`ObsMode`] are filled.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EnvObservation {
+    /// Depth mode: (views, height, width) z-depth, m, 0 = no measurement, at most
+    /// [`MAX_DEPTH`].
+    pub depth: Vec<f32>,
+    /// Point-cloud mode: (points, 3) world coordinates inside the workspace, m.
+    pub points: Vec<f32>,
+    /// TSDF mode: (r, r, r) VGN grid values in [0, 1] ([`Tsdf::vgn_grid`]).
+    pub tsdf: Vec<f32>,
+    /// Instance ids, one per depth pixel, point or voxel: [`BACKGROUND_ID`], [`TABLE_ID`], or
+    /// the object's index in the episode's *original* scene + 1, stable while clutter removal
+    /// takes objects away.
+    pub segmentation: Vec<u16>,
+    /// The target's instance id, 0 when the target rule is `any`.
+    pub target: u16,
+}
+
+/// An observation and what the episode logic needs from the same render.
+pub(crate) struct Seen {
+    pub obs: EnvObservation,
+    /// The first view's noisy depth, for `render("depth_array")`.
+    pub first_depth: Vec<f32>,
+    /// Per current object, whether any pixel of any view shows it.
+    pub visible: Vec<bool>,
+}
+
+/// Builds the observation from clean views of the current scene. `ids[k]` is the stable
+/// instance id of current object k; `seed` keys the depth noise and the point sampling.
+pub(crate) fn observe_views(
+    views: &[DepthView],
+    cameras: &[Camera],
+    ids: &[u16],
+    params: &ObsParams,
+    workspace: &Workspace,
+    seed: u64,
+) -> Result<Seen, EnvError> {
+    let mut depths = Vec::with_capacity(views.len());
+    let mut masks = Vec::with_capacity(views.len());
+    let mut visible = vec![false; ids.len()];
+    for (i, v) in views.iter().enumerate() {
+        let d = apply_noise(&v.depth, v.width, v.height, &params.noise, params.level, view_seed(seed, i))?;
+        depths.push(d.into_iter().map(|z| z.clamp(0.0, MAX_DEPTH)).collect::<Vec<f32>>());
+        masks.push(
+            v.mask
+                .iter()
+                .map(|&m| match m {
+                    BACKGROUND_ID | TABLE_ID => m,
+                    k => {
+                        visible[k as usize - 1] = true;
+                        ids[k as usize - 1]
+                    }
+                })
+                .collect::<Vec<u16>>(),
+        );
+    }
+    let first_depth = depths.first().cloned().unwrap_or_default();
+    let obs = match params.mode {
+        ObsMode::Depth => EnvObservation { depth: depths.concat(), segmentation: masks.concat(), ..Default::default() },
+        ObsMode::Pointcloud => {
+            let (points, seg) = sample_points(&depths, &masks, cameras, workspace, params.points, seed)?;
+            EnvObservation { points, segmentation: seg, ..Default::default() }
+        }
+        ObsMode::Tsdf => {
+            let tp = workspace.tsdf_params(params.tsdf_resolution);
+            let mut tsdf = Tsdf::new(tp.clone())?;
+            for (d, c) in depths.iter().zip(cameras) {
+                tsdf.integrate(d, c)?;
+            }
+            let (pts, pids) = fuse_views(&depths, &masks, cameras)?;
+            let r = tp.resolution;
+            let voxel = tp.size / r as f64;
+            let mut labelled: Vec<(usize, u16)> = pts
+                .iter()
+                .zip(&pids)
+                .filter(|(_, id)| **id != BACKGROUND_ID)
+                .filter_map(|(p, &id)| {
+                    let c: Vec<f64> = (0..3).map(|a| ((p[a] - tp.origin[a]) / voxel).floor()).collect();
+                    c.iter().all(|&x| x >= 0.0 && x < r as f64).then(|| (tsdf.index(c[0] as usize, c[1] as usize, c[2] as usize), id))
+                })
+                .collect();
+            labelled.sort_unstable();
+            let mut seg = vec![BACKGROUND_ID; r * r * r];
+            // Majority vote per voxel over runs of the sorted (voxel, id) pairs; ties go to the
+            // smaller id, so the grid does not depend on point order.
+            let mut best: Option<(usize, u16, usize)> = None;
+            let mut i = 0;
+            while i < labelled.len() {
+                let j = labelled[i..].iter().position(|x| *x != labelled[i]).map_or(labelled.len(), |k| i + k);
+                let (voxel, id, n) = (labelled[i].0, labelled[i].1, j - i);
+                match best {
+                    Some((v, _, m)) if v == voxel && m >= n => {}
+                    _ => best = Some((voxel, id, n)),
+                }
+                seg[voxel] = best.expect("just set").1;
+                i = j;
+            }
+            EnvObservation { tsdf: tsdf.vgn_grid(), segmentation: seg, ..Default::default() }
+        }
+    };
+    Ok(Seen { obs, first_depth, visible })
+}
+
+/// Fuses the views, keeps the points inside the workspace and draws exactly `n` of them:
+/// without replacement when there are enough, else all of them and then repeats. No point at
+/// all gives `n` zeros labelled background.
+fn sample_points(
+    depths: &[Vec<f32>],
+    masks: &[Vec<u16>],
+    cameras: &[Camera],
+    workspace: &Workspace,
+    n: usize,
+    seed: u64,
+) -> Result<(Vec<f32>, Vec<u16>), EnvError> {
+    let (pts, ids) = fuse_views(depths, masks, cameras)?;
+    let inside: Vec<usize> = (0..pts.len()).filter(|&i| workspace.contains(&[pts[i].x, pts[i].y, pts[i].z])).collect();
+    if inside.is_empty() {
+        return Ok((vec![0.0; 3 * n], vec![BACKGROUND_ID; n]));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(SAMPLE_STREAM);
+    let chosen: Vec<usize> = if inside.len() >= n {
+        // Partial Fisher–Yates: the first n of a seeded shuffle.
+        let mut pool = inside;
+        for k in 0..n {
+            let j = rng.random_range(k..pool.len());
+            pool.swap(k, j);
+        }
+        pool.truncate(n);
+        pool
+    } else {
+        let extra: Vec<usize> = (inside.len()..n).map(|_| inside[rng.random_range(0..inside.len())]).collect();
+        inside.into_iter().chain(extra).collect()
+    };
+    let points = chosen.iter().flat_map(|&i| [pts[i].x as f32, pts[i].y as f32, pts[i].z as f32]).collect();
+    Ok((points, chosen.iter().map(|&i| ids[i]).collect()))
+}
+
+/// Stream of the point sampling, apart from the noise streams keyed by the same seed.
+const SAMPLE_STREAM: u64 = 1 << 40;

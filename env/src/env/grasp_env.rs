@@ -1,0 +1,476 @@
+use std::sync::{Arc, OnceLock};
+
+use rand::{Rng, RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier3d::prelude::{Pose, SharedShape};
+use rayon::prelude::*;
+
+use super::env_observation::{Seen, observe_views};
+use super::process_pool::in_process_pool;
+use super::{EnvError, EnvObservation, EnvParams, SceneSet, TargetRule, Variant, decode_action};
+use crate::gripper::GripperModel;
+use crate::math::{Real, to_glam_point, to_glam_pose};
+use crate::scene::{Scene, SettleParams, rearrange_scene, settle_scene};
+use crate::sensing::{Camera, DepthView, Renderer, RgbImage, check_camera, scene_picture};
+use crate::sim::{GraspWorld, Outcome};
+
+/// Version of the benchmark protocol (scenes' success rule, action and observation meaning);
+/// it is recorded in the env's metadata and `info` instead of in the env id.
+pub const PROTOCOL_VERSION: u32 = 1;
+
+/// Purposes of the streams drawn from an episode seed, so that no two steps share draws.
+#[derive(Clone, Copy)]
+enum Stream {
+    Scene = 1,
+    Rearrange = 2,
+    Target = 3,
+    Noise = 4,
+    Planner = 5,
+}
+
+/// A u64 from the stream of (`seed`, `purpose`, `k`).
+fn derive(seed: u64, purpose: Stream, k: usize) -> u64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(((purpose as u64) << 32) | k as u64);
+    rng.next_u64()
+}
+
+/// A scene ready for grasps: its rapier world and its objects' collision shapes, for finding
+/// the object a grasp aims at.
+struct Physics {
+    world: GraspWorld,
+    shapes: Vec<(Pose, SharedShape)>,
+}
+
+impl Physics {
+    fn build(scene: &Scene, gripper: &GripperModel, params: &EnvParams) -> Result<Physics, EnvError> {
+        let world = GraspWorld::new(scene, gripper, &params.grasp)?;
+        let shapes = scene
+            .objects
+            .iter()
+            .map(|o| Ok((to_glam_pose(&o.pose), crate::sim::world::compound_shape(&o.model)?)))
+            .collect::<Result<_, EnvError>>()?;
+        Ok(Physics { world, shapes })
+    }
+
+    /// The object nearest to `p` (distance 0 inside it; the first on ties).
+    fn nearest(&self, p: &crate::math::Point3) -> usize {
+        let q = to_glam_point(p);
+        let d = |i: usize| self.shapes[i].1.distance_to_point(&self.shapes[i].0, q, true);
+        (0..self.shapes.len()).min_by(|&a, &b| d(a).total_cmp(&d(b))).unwrap_or(0)
+    }
+}
+
+/// Whatever the env's copies share: scenes, gripper, cameras, and per-scene caches that are
+/// filled once (the world of each original scene, its clean views).
+struct Shared {
+    set: SceneSet,
+    gripper: Arc<GripperModel>,
+    params: EnvParams,
+    cameras: Vec<Camera>,
+    physics: Vec<OnceLock<Arc<Physics>>>,
+    views: Vec<OnceLock<Arc<Vec<DepthView>>>>,
+}
+
+/// A cache slot filled by `build` unless filled already; two racing builders both succeed.
+fn cached<T>(slot: &OnceLock<Arc<T>>, build: impl FnOnce() -> Result<T, EnvError>) -> Result<Arc<T>, EnvError> {
+    if let Some(v) = slot.get() {
+        return Ok(v.clone());
+    }
+    let v = Arc::new(build()?);
+    Ok(slot.get_or_init(|| v).clone())
+}
+
+fn render_views(scene: &Scene, cameras: &[Camera]) -> Result<Vec<DepthView>, EnvError> {
+    let renderer = Renderer::new(scene)?;
+    cameras
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            check_camera(&renderer, c, i)?;
+            Ok(renderer.render(c)?)
+        })
+        .collect()
+}
+
+/// Choices a reset can override.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ResetOptions {
+    /// Run this scene (index in the set) instead of a seeded draw.
+    pub scene_index: Option<usize>,
+    /// Run the scene with this id instead of a seeded draw.
+    pub scene_id: Option<String>,
+    /// This variant instead of the env's.
+    pub variant: Option<Variant>,
+    /// This target rule instead of the env's.
+    pub target: Option<TargetRule>,
+}
+
+/// What identifies an episode and where it stands.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvInfo {
+    /// The episode's scene id (`{id}_rearranged` for the rearranged variant).
+    pub scene_id: String,
+    /// Index of the scene in the set.
+    pub scene_index: usize,
+    /// The split the set was loaded from.
+    pub split: String,
+    /// The variant.
+    pub variant: Variant,
+    /// The seed the episode was reset with: resetting with it replays the episode.
+    pub episode_seed: u64,
+    /// The target's instance id, 0 under the `any` rule.
+    pub target: u16,
+    /// Objects still on the table.
+    pub objects_left: usize,
+    /// Grasp attempts so far.
+    pub attempts: usize,
+}
+
+/// The result of one grasp attempt.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepResult {
+    /// The trial's outcome.
+    pub outcome: Outcome,
+    /// Instance id of the object the attempt was judged on (the target, or the object nearest
+    /// the TCP under the `any` rule).
+    pub judged_object_id: u16,
+    /// Instance id of the lifted object, 0 when the attempt failed.
+    pub grasped_object_id: u16,
+    /// Whether a neighbour tilted or moved beyond the config's limits.
+    pub neighbours_disturbed: bool,
+    /// The task ended: the grasp was executed (single grasp), or the scene was cleared or
+    /// nothing visible is left (clutter removal).
+    pub terminated: bool,
+    /// Clutter removal stopped by its limits: consecutive failures or the attempt budget.
+    pub truncated: bool,
+    /// The observation after the attempt. A single-grasp episode ends at once, so it repeats
+    /// the reset's observation instead of rendering again; clutter removal renders the scene
+    /// without the removed object.
+    pub observation: EnvObservation,
+    /// The episode after the attempt.
+    pub info: EnvInfo,
+}
+
+struct Episode {
+    seed: u64,
+    scene_index: usize,
+    variant: Variant,
+    rule: TargetRule,
+    /// What the cameras see, less the objects removed so far.
+    scene: Scene,
+    /// What the grasps run in: the scene itself, or its replica.
+    physics_scene: Scene,
+    physics: Arc<Physics>,
+    /// Stable instance id of each current object.
+    ids: Vec<u16>,
+    target: Option<usize>,
+    attempts: usize,
+    failures_in_row: u32,
+    max_attempts: usize,
+    done: bool,
+    seen: Seen,
+}
+
+/// The env's state machine: `reset` draws a scene and observes it, `step` executes a grasp
+/// action in rapier. Python's Gymnasium classes only marshal to and from it.
+///
+/// # Example
+/// ```no_run
+/// # use r2s2r_env::env::{EnvParams, GraspEnv, ResetOptions, SceneSet};
+/// # fn demo(set: SceneSet, gripper: r2s2r_env::gripper::GripperModel) -> Result<(), r2s2r_env::env::EnvError> {
+/// let mut env = GraspEnv::new(set, gripper, EnvParams::default())?;
+/// let (obs, info) = env.reset(7, &ResetOptions::default())?;
+/// let step = env.step(&[0.0, 0.0, -0.6, 0.0, 0.0, 0.0, 0.0, 0.5])?;
+/// println!("{} {:?} {}", info.scene_id, step.outcome.failure_reason, obs.depth.len());
+/// # Ok(()) }
+/// ```
+pub struct GraspEnv {
+    shared: Arc<Shared>,
+    episode: Option<Episode>,
+}
+
+impl GraspEnv {
+    /// An env over `set` with `gripper`. Cameras are checked at the first observation.
+    pub fn new(set: SceneSet, gripper: GripperModel, params: EnvParams) -> Result<GraspEnv, EnvError> {
+        params.validate()?;
+        if set.replicas.is_some() && params.variant == Variant::Rearranged {
+            return Err(EnvError::parameter("variant", "rearranged", "a replica runs only the original variant"));
+        }
+        let cameras = params.obs.rig.cameras(params.obs.intrinsics)?;
+        let n = set.len();
+        let shared = Shared {
+            set,
+            gripper: Arc::new(gripper),
+            params,
+            cameras,
+            physics: (0..n).map(|_| OnceLock::new()).collect(),
+            views: (0..n).map(|_| OnceLock::new()).collect(),
+        };
+        Ok(GraspEnv { shared: Arc::new(shared), episode: None })
+    }
+
+    /// A second env over the same scenes, gripper, settings and caches, with no episode.
+    pub fn sibling(&self) -> GraspEnv {
+        GraspEnv { shared: self.shared.clone(), episode: None }
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &EnvParams {
+        &self.shared.params
+    }
+
+    /// The cameras of every observation.
+    pub fn cameras(&self) -> &[Camera] {
+        &self.shared.cameras
+    }
+
+    /// The scene set.
+    pub fn scene_set(&self) -> &SceneSet {
+        &self.shared.set
+    }
+
+    /// The gripper.
+    pub fn gripper(&self) -> &GripperModel {
+        &self.shared.gripper
+    }
+
+    /// Starts an episode from `seed`: draws the scene (unless `options` names one), builds
+    /// the variant, chooses the target and observes. The same seed gives the same bytes.
+    pub fn reset(&mut self, seed: u64, options: &ResetOptions) -> Result<(EnvObservation, EnvInfo), EnvError> {
+        let ep = in_process_pool(|| self.start(seed, options))?;
+        let out = (ep.seen.obs.clone(), self.info_of(&ep));
+        self.episode = Some(ep);
+        Ok(out)
+    }
+
+    fn start(&self, seed: u64, options: &ResetOptions) -> Result<Episode, EnvError> {
+        let sh = &*self.shared;
+        let n = sh.set.len();
+        let index = match (&options.scene_index, &options.scene_id) {
+            (Some(i), _) if *i >= n => {
+                return Err(EnvError::parameter("scene_index", i, format!("the set has {n} scenes")));
+            }
+            (Some(i), _) => *i,
+            (None, Some(id)) => sh.set.scenes.iter().position(|s| s.id == *id).ok_or_else(|| {
+                EnvError::parameter("scene_id", format!("{id:?}"), format!("not in the set at {}", sh.set.path))
+            })?,
+            (None, None) => ChaCha8Rng::seed_from_u64(derive(seed, Stream::Scene, 0)).random_range(0..n),
+        };
+        let variant = options.variant.unwrap_or(sh.params.variant);
+        let rule = options.target.unwrap_or(sh.params.target);
+        let original = &sh.set.scenes[index];
+        let (scene, physics_scene, physics, views) = match variant {
+            Variant::Original => {
+                let physics_scene = sh.set.replicas.as_ref().map_or(original, |r| &r[index]);
+                let physics = cached(&sh.physics[index], || Physics::build(physics_scene, &sh.gripper, &sh.params))?;
+                let views = cached(&sh.views[index], || render_views(original, &sh.cameras))?;
+                ((**original).clone(), (**physics_scene).clone(), physics, views)
+            }
+            Variant::Rearranged => {
+                if sh.set.replicas.is_some() {
+                    return Err(EnvError::parameter("variant", "rearranged", "a replica runs only the original variant"));
+                }
+                let s = rearrange_scene(original, derive(seed, Stream::Rearrange, 0), &sh.params.rearrange)?;
+                let physics = Arc::new(Physics::build(&s, &sh.gripper, &sh.params)?);
+                let views = Arc::new(render_views(&s, &sh.cameras)?);
+                (s.clone(), s, physics, views)
+            }
+        };
+        let ids: Vec<u16> = (1..=scene.objects.len() as u16).collect();
+        let target = choose_target(rule, &scene, derive(seed, Stream::Target, 0));
+        let mut seen = observe_views(
+            &views,
+            &sh.cameras,
+            &ids,
+            &sh.params.obs,
+            &sh.params.workspace,
+            derive(seed, Stream::Noise, 0),
+        )?;
+        seen.obs.target = target.map_or(0, |t| ids[t]);
+        let max_attempts = match &sh.params.clutter {
+            Some(c) if c.max_attempts > 0 => c.max_attempts,
+            Some(_) => 2 * scene.objects.len(),
+            None => 1,
+        };
+        Ok(Episode {
+            seed,
+            scene_index: index,
+            variant,
+            rule,
+            scene,
+            physics_scene,
+            physics,
+            ids,
+            target,
+            attempts: 0,
+            failures_in_row: 0,
+            max_attempts,
+            done: false,
+            seen,
+        })
+    }
+
+    fn info_of(&self, ep: &Episode) -> EnvInfo {
+        EnvInfo {
+            scene_id: ep.scene.id.clone(),
+            scene_index: ep.scene_index,
+            split: self.shared.set.split.clone(),
+            variant: ep.variant,
+            episode_seed: ep.seed,
+            target: ep.target.map_or(0, |t| ep.ids[t]),
+            objects_left: ep.scene.objects.len(),
+            attempts: ep.attempts,
+        }
+    }
+
+    /// Executes one grasp action ([`decode_action`]'s rules) and judges it.
+    pub fn step(&mut self, action: &[Real]) -> Result<StepResult, EnvError> {
+        let shared = self.shared.clone();
+        let Some(ep) = self.episode.as_mut() else {
+            return Err(EnvError::Order("step() before reset(): call reset() first"));
+        };
+        if ep.done {
+            return Err(EnvError::Order("step() after the episode ended: call reset()"));
+        }
+        let grasp = decode_action(action, &shared.params.workspace, shared.gripper.manifest.max_width)?;
+        let result = in_process_pool(|| attempt(&shared, ep, &grasp));
+        let (outcome, judged) = result?;
+        let cfg = &shared.params.grasp;
+        let neighbours_disturbed = outcome.max_neighbour_tilt > cfg.max_neighbour_tilt
+            || outcome.max_neighbour_shift > cfg.max_neighbour_shift;
+        let grasped_object_id = if outcome.is_success { judged } else { 0 };
+        let (terminated, truncated) = match &shared.params.clutter {
+            None => (true, false),
+            Some(c) => {
+                let cleared = ep.scene.objects.is_empty() || !ep.seen.visible.iter().any(|v| *v);
+                let limit = ep.failures_in_row >= c.max_consecutive_failures || ep.attempts >= ep.max_attempts;
+                (cleared, !cleared && limit)
+            }
+        };
+        ep.done = terminated || truncated;
+        let ep = self.episode.as_ref().expect("episode is set");
+        Ok(StepResult {
+            outcome,
+            judged_object_id: judged,
+            grasped_object_id,
+            neighbours_disturbed,
+            terminated,
+            truncated,
+            observation: ep.seen.obs.clone(),
+            info: self.info_of(ep),
+        })
+    }
+
+    /// A picture of the current scene from an oblique camera and from above, side by side
+    /// (`2·width × height`), each object in its instance colour.
+    pub fn render_rgb(&self, width: usize, height: usize) -> Result<RgbImage, EnvError> {
+        let ep = self.episode.as_ref().ok_or(EnvError::Order("render() before reset(): call reset() first"))?;
+        in_process_pool(|| Ok(scene_picture(&ep.scene, width, height)?))
+    }
+
+    /// The first camera's depth in the last observation, (height, width), m.
+    pub fn render_depth(&self) -> Result<Vec<f32>, EnvError> {
+        let ep = self.episode.as_ref().ok_or(EnvError::Order("render() before reset(): call reset() first"))?;
+        Ok(ep.seen.first_depth.clone())
+    }
+}
+
+/// Picks the target among the scene's objects by `rule`.
+fn choose_target(rule: TargetRule, scene: &Scene, seed: u64) -> Option<usize> {
+    let n = scene.objects.len();
+    match rule {
+        TargetRule::Any => None,
+        _ if n == 0 => None,
+        TargetRule::Random => Some(ChaCha8Rng::seed_from_u64(seed).random_range(0..n)),
+        TargetRule::NearestCentre => {
+            let r = |i: usize| scene.objects[i].pose.translation.vector.xy().norm();
+            (0..n).min_by(|&a, &b| r(a).total_cmp(&r(b)))
+        }
+    }
+}
+
+/// Runs the trial and the clutter-removal bookkeeping; returns the outcome and the instance id
+/// of the judged object.
+fn attempt(sh: &Shared, ep: &mut Episode, grasp: &crate::sim::Grasp) -> Result<(Outcome, u16), EnvError> {
+    let t = ep.target.unwrap_or_else(|| ep.physics.nearest(&grasp.pose.translation.vector.into()));
+    let outcome = ep.physics.world.run(grasp, t, derive(ep.seed, Stream::Planner, ep.attempts))?;
+    ep.attempts += 1;
+    let judged = ep.ids[t];
+    if sh.params.clutter.is_none() {
+        return Ok((outcome, judged));
+    }
+    if !outcome.is_success {
+        ep.failures_in_row += 1;
+        return Ok((outcome, judged));
+    }
+    ep.failures_in_row = 0;
+    for s in [&mut ep.scene, &mut ep.physics_scene] {
+        s.objects.remove(t);
+    }
+    ep.ids.remove(t);
+    ep.target = None;
+    if ep.scene.objects.is_empty() {
+        ep.seen.visible.clear();
+        return Ok((outcome, judged));
+    }
+    // Neighbours that leaned on the removed object come to rest before the next look. Their
+    // poses are the pre-grasp ones (a success moved them less than the disturbance limits).
+    let settle = SettleParams { max_time: 1.0, max_tilt: std::f64::consts::PI, ..SettleParams::default() };
+    let replica = sh.set.replicas.is_some();
+    // A settle that runs out of time still wrote back where the objects got to.
+    let _ = settle_scene(&mut ep.scene, &settle);
+    if replica {
+        let _ = settle_scene(&mut ep.physics_scene, &settle);
+    } else {
+        ep.physics_scene = ep.scene.clone();
+    }
+    ep.physics = Arc::new(Physics::build(&ep.physics_scene, &sh.gripper, &sh.params)?);
+    if ep.rule != TargetRule::Any {
+        ep.target = choose_target(ep.rule, &ep.scene, derive(ep.seed, Stream::Target, ep.attempts));
+    }
+    let views = render_views(&ep.scene, &sh.cameras)?;
+    let mut seen = observe_views(
+        &views,
+        &sh.cameras,
+        &ep.ids,
+        &sh.params.obs,
+        &sh.params.workspace,
+        derive(ep.seed, Stream::Noise, ep.attempts),
+    )?;
+    seen.obs.target = ep.target.map_or(0, |t| ep.ids[t]);
+    ep.seen = seen;
+    Ok((outcome, judged))
+}
+
+/// Resets several envs at once in parallel: `tasks[k] = (env index, seed)`. Results come in
+/// env order; an index out of range is skipped.
+pub fn reset_many(
+    envs: &mut [GraspEnv],
+    tasks: &[(usize, u64)],
+    options: &ResetOptions,
+) -> Vec<Result<(EnvObservation, EnvInfo), EnvError>> {
+    let mut selected: Vec<(&mut GraspEnv, u64)> = Vec::with_capacity(tasks.len());
+    let mut seeds: Vec<Option<u64>> = vec![None; envs.len()];
+    for &(i, s) in tasks {
+        if let Some(slot) = seeds.get_mut(i) {
+            *slot = Some(s);
+        }
+    }
+    for (env, s) in envs.iter_mut().zip(&seeds) {
+        if let Some(s) = s {
+            selected.push((env, *s));
+        }
+    }
+    in_process_pool(|| selected.into_par_iter().map(|(env, seed)| env.reset(seed, options)).collect())
+}
+
+/// Steps every env with its action in parallel (one rapier world per env, on rayon): the
+/// native vector env's batch step.
+pub fn step_many(envs: &mut [GraspEnv], actions: &[Vec<Real>]) -> Vec<Result<StepResult, EnvError>> {
+    if actions.len() != envs.len() {
+        let e = || EnvError::parameter("actions", actions.len(), format!("one per env ({})", envs.len()));
+        return (0..envs.len()).map(|_| Err(e())).collect();
+    }
+    in_process_pool(|| envs.par_iter_mut().zip(actions).map(|(env, a)| env.step(a)).collect())
+}

@@ -1,0 +1,20 @@
+//! The env's reset/step state machine, behind Python's `R2S2RGrasp` and
+//! `R2S2RClutterRemoval`: scene draws, variants, target rules, observations, normalized grasp
+//! actions and the clutter-removal protocol. Python only marshals to and from [`GraspEnv`].
+
+pub use self::action::{ACTION_LEN, decode_action, encode_grasp};
+pub use self::env_observation::EnvObservation;
+pub use self::env_params::{ClutterParams, EnvParams, ObsMode, ObsParams, TargetRule, Variant, Workspace};
+pub use self::error::EnvError;
+pub use self::grasp_env::{
+    EnvInfo, GraspEnv, PROTOCOL_VERSION, ResetOptions, StepResult, reset_many, step_many,
+};
+pub use self::scene_set::SceneSet;
+
+mod action;
+mod env_observation;
+mod env_params;
+mod error;
+mod grasp_env;
+mod process_pool;
+mod scene_set;
