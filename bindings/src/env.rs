@@ -36,9 +36,9 @@ impl PyGraspEnvs {
     }
 
     fn env(&self, index: usize) -> PyResult<&GraspEnv> {
-        self.envs
-            .get(index)
-            .ok_or_else(|| Error::Argument(format!("index: value {index}: the batch has {} envs", self.envs.len())).into())
+        self.envs.get(index).ok_or_else(|| {
+            Error::Argument(format!("index: value {index}: the batch has {} envs", self.envs.len())).into()
+        })
     }
 
     /// Stacks observations into the arrays of the batched observation space.
@@ -323,9 +323,17 @@ impl PyGraspEnvs {
     /// Env `index`'s scene from an oblique camera and from above, side by side: uint8
     /// (height, 2·width, 3).
     #[pyo3(signature = (index=0, width=320, height=240))]
-    fn render_rgb<'py>(&self, py: Python<'py>, index: usize, width: usize, height: usize) -> PyResult<Bound<'py, PyAny>> {
+    fn render_rgb<'py>(
+        &self,
+        py: Python<'py>,
+        index: usize,
+        width: usize,
+        height: usize,
+    ) -> PyResult<Bound<'py, PyAny>> {
         if !(16..=4096).contains(&width) || !(16..=4096).contains(&height) {
-            return Err(Error::Argument(format!("width, height: values {width}, {height} must be within 16-4096")).into());
+            return Err(
+                Error::Argument(format!("width, height: values {width}, {height} must be within 16-4096")).into()
+            );
         }
         let env = self.env(index)?;
         let img = run(py, || Ok(env.render_rgb(width, height)?))?;

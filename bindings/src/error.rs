@@ -108,7 +108,9 @@ impl From<Error> for PyErr {
             {
                 PyFileNotFoundError::new_err(e_to_string(&e))
             }
-            Error::Env(EnvError::BadParameter { .. } | EnvError::BadAction { .. }) => PyValueError::new_err(e_to_string(&e)),
+            Error::Env(EnvError::BadParameter { .. } | EnvError::BadAction { .. }) => {
+                PyValueError::new_err(e_to_string(&e))
+            }
             Error::Sim(SimError::BadConfig { .. } | SimError::BadGrasp { .. }) => {
                 PyValueError::new_err(e_to_string(&e))
             }

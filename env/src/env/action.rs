@@ -36,7 +36,11 @@ pub fn decode_action(action: &[Real], workspace: &Workspace, max_width: Real) ->
         });
     }
     if let Some((i, v)) = action.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        return Err(EnvError::BadAction { index: i, value: v.to_string(), reason: "must be finite (NaN and ±inf are refused)" });
+        return Err(EnvError::BadAction {
+            index: i,
+            value: v.to_string(),
+            reason: "must be finite (NaN and ±inf are refused)",
+        });
     }
     let a: Vec<Real> = action.iter().map(|v| v.clamp(-1.0, 1.0)).collect();
     let at = |i: usize| {

@@ -85,7 +85,9 @@ pub(crate) fn observe_views(
                 .filter(|(_, id)| **id != BACKGROUND_ID)
                 .filter_map(|(p, &id)| {
                     let c: Vec<f64> = (0..3).map(|a| ((p[a] - tp.origin[a]) / voxel).floor()).collect();
-                    c.iter().all(|&x| x >= 0.0 && x < r as f64).then(|| (tsdf.index(c[0] as usize, c[1] as usize, c[2] as usize), id))
+                    c.iter()
+                        .all(|&x| x >= 0.0 && x < r as f64)
+                        .then(|| (tsdf.index(c[0] as usize, c[1] as usize, c[2] as usize), id))
                 })
                 .collect();
             labelled.sort_unstable();

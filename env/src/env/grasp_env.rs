@@ -269,7 +269,11 @@ impl GraspEnv {
             }
             Variant::Rearranged => {
                 if sh.set.replicas.is_some() {
-                    return Err(EnvError::parameter("variant", "rearranged", "a replica runs only the original variant"));
+                    return Err(EnvError::parameter(
+                        "variant",
+                        "rearranged",
+                        "a replica runs only the original variant",
+                    ));
                 }
                 let s = rearrange_scene(original, derive(seed, Stream::Rearrange, 0), &sh.params.rearrange)?;
                 let physics = Arc::new(Physics::build(&s, &sh.gripper, &sh.params)?);

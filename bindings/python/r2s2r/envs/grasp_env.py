@@ -26,9 +26,12 @@ class R2S2RGraspEnv(gym.Env):
 
     | Num | Action | Mapping |
     |---|---|---|
-    | 0-2 | TCP position x, y, z | linear onto the workspace box: -1 = min, +1 = max (default (-0.35, -0.35, -0.05) to (0.35, 0.35, 0.45) m) |
-    | 3-6 | orientation quaternion qx, qy, qz, qw (scalar last) | normalized; norm < 1e-6 means top-down (approach -z, closing along x) |
+    | 0-2 | TCP position x, y, z | linear onto the workspace: -1 = min, +1 = max |
+    | 3-6 | quaternion qx, qy, qz, qw (scalar last) | normalized; norm < 1e-6 means top-down |
     | 7 | opening width | linear onto [0, the gripper's max width] |
+
+    The default workspace runs from (-0.35, -0.35, -0.05) to (0.35, 0.35, 0.45) m; top-down
+    is the approach along -z with closing along x.
 
     The grasp frame is the design's: origin at the TCP between the fingertips, z the approach
     direction, x the closing direction. Components outside [-1, 1] are clipped. NaN or
@@ -43,7 +46,8 @@ class R2S2RGraspEnv(gym.Env):
     |---|---|---|---|---|---|
     | depth | depth (z-depth, m, 0 = no measurement) | (views, H, W) | float32 | 0 | 100 |
     | depth | segmentation | (views, H, W) | uint16 | 0 | 65535 |
-    | depth | intrinsics (K), extrinsics (camera to world, OpenCV axes) | (views, 3, 3), (views, 4, 4) | float32 | -1e6 | 1e6 |
+    | depth | intrinsics (K) | (views, 3, 3) | float32 | -1e6 | 1e6 |
+    | depth | extrinsics (camera to world, OpenCV axes) | (views, 4, 4) | float32 | -1e6 | 1e6 |
     | pointcloud | points (world frame, inside the workspace) | (points, 3) | float32 | workspace min | workspace max |
     | pointcloud | segmentation | (points,) | uint16 | 0 | 65535 |
     | tsdf | tsdf (VGN's grid: 0.5 at the surface, 0 unobserved) | (r, r, r) | float32 | 0 | 1 |
@@ -84,8 +88,8 @@ class R2S2RGraspEnv(gym.Env):
     | scenes | str | "default" | a scene directory, or the shipped set |
     | split | str | "test" | ``dir/split/``, else the scenes named ``split_*``; "all" keeps every scene |
     | variant | str | "original" | "original" or "rearranged" (same objects, new poses seeded per episode) |
-    | replica | str or None | None | a directory of replicas (scenes whose ``source.scene`` names a scene of the set): grasps run in the replica, the cameras observe the scene; original variant only |
-    | gripper | str | "panda" | a shipped gripper (panda, xarm, robotiq_2f85) or a folder with a URDF and manifest.json |
+    | replica | str or None | None | a directory of replicas; see below |
+    | gripper | str | "panda" | panda, xarm, robotiq_2f85, or a folder with a URDF and manifest.json |
     | obs_mode | str | "depth" | "depth", "pointcloud" or "tsdf" |
     | cameras | str | "ring" | "ring", "hemisphere" or "side" (GIGA's single view) |
     | num_cameras, camera_radius, camera_height | int, float, float | 3, 0.6, 0.5 | the rig, m |
@@ -97,8 +101,15 @@ class R2S2RGraspEnv(gym.Env):
     | workspace | 6 floats | see above | min xyz, max xyz, m |
     | grasp_config | dict | {} | ``GraspConfig`` fields (``lift_height``, ``shake_cycles``, ...) |
     | clutter, max_attempts, max_failures | bool, int, int | False, 0, 2 | the clutter-removal protocol |
-    | render_mode | str | None | "rgb_array" (oblique and top views, uint8 (h, 2w, 3)) or "depth_array" (first camera, (H, W)) |
+    | render_mode | str | None | "rgb_array" or "depth_array" |
     | render_size | (int, int) | (320, 240) | size of each rgb_array view |
+
+    ``rgb_array`` renders the scene from an oblique camera and from above, side by side: uint8
+    (h, 2w, 3). ``depth_array`` is the first camera's depth in the last observation, (H, W).
+
+    A replica (``replica=DIR``) is a scene whose ``source.scene`` names a scene of the set, with
+    the same number of objects: grasps run in the replica while the cameras observe the scene,
+    which is how training data is collected on a reconstruction. Original variant only.
 
     >>> import gymnasium as gym, r2s2r
     >>> env = gym.make("R2S2RGrasp", obs_mode="tsdf")
