@@ -197,3 +197,19 @@ def test_native_vector_env_matches_single_envs_seeded_seed_plus_i():
         _, r, _, _, si = single.step(actions[i])
         assert step_info["final_info"][i]["failure_reason"] == si["failure_reason"] and reward[i] == r
     assert terminated.all() and obs["depth"].shape[0] == 2
+
+
+def test_native_vector_env_without_autoreset_leaves_resets_to_the_caller():
+    envs = gym.make_vec("R2S2RGrasp", num_envs=2, autoreset_mode="disabled")
+    assert envs.metadata["autoreset_mode"] == gym.vector.AutoresetMode.DISABLED
+    envs.reset(seed=0)
+    _, _, terminated, _, info = envs.step(np.zeros((2, 8), dtype=np.float32))
+    assert terminated.all() and "final_info" not in info and "is_success" in info
+    with pytest.raises(r2s2r.R2S2RError, match="after the episode ended"):
+        envs.step(np.zeros((2, 8), dtype=np.float32))
+    obs, info = envs.reset(options={"reset_mask": np.array([True, False])})
+    assert obs["depth"].shape[0] == 2 and info["_scene_id"].tolist() == [True, False]
+    with pytest.raises(r2s2r.R2S2RError, match="after the episode ended"):
+        envs.step(np.zeros((2, 8), dtype=np.float32))  # sub-env 1 still waits for its reset
+    envs.reset(options={"reset_mask": np.array([False, True])})
+    assert envs.step(np.zeros((2, 8), dtype=np.float32))[2].all()

@@ -307,7 +307,7 @@ impl PyGraspEnvs {
         }
         let rows: Vec<Vec<f64>> = a.rows().into_iter().map(|r| r.to_vec()).collect();
         let envs = &mut self.envs;
-        let out = run(py, move || first_error(step_many(envs, &rows)))?;
+        let out = run(py, move || Ok(step_many(envs, &rows)?))?;
         let m = out.len();
         let infos = PyList::empty(py);
         for r in &out {

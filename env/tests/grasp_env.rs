@@ -40,9 +40,13 @@ fn seeded_resets_repeat_and_the_batch_step_matches_single_steps() {
     for (k, e) in batch.iter_mut().enumerate() {
         e.reset(100 + k as u64, &ResetOptions::default()).unwrap();
     }
-    let together: Vec<_> = step_many(&mut batch, &actions).into_iter().map(Result::unwrap).collect();
+    let together = step_many(&mut batch, &actions).unwrap();
     assert_eq!(alone, together);
     assert!(together.iter().all(|r| r.terminated && !r.truncated));
+    // One finished env refuses the batch step, and the other env is left untouched.
+    batch[0].reset(7, &ResetOptions::default()).unwrap();
+    assert!(matches!(step_many(&mut batch, &actions).unwrap_err(), EnvError::Order(_)));
+    assert!(batch[0].step(&actions[0]).is_ok());
 }
 
 #[test]

@@ -328,16 +328,22 @@ impl GraspEnv {
         }
     }
 
-    /// Executes one grasp action ([`decode_action`]'s rules) and judges it.
-    pub fn step(&mut self, action: &[Real]) -> Result<StepResult, EnvError> {
-        let shared = self.shared.clone();
-        let Some(ep) = self.episode.as_mut() else {
+    /// The grasp of `action`, if this env can take a step now.
+    fn check_step(&self, action: &[Real]) -> Result<crate::sim::Grasp, EnvError> {
+        let Some(ep) = self.episode.as_ref() else {
             return Err(EnvError::Order("step() before reset(): call reset() first"));
         };
         if ep.done {
             return Err(EnvError::Order("step() after the episode ended: call reset()"));
         }
-        let grasp = decode_action(action, &shared.params.workspace, shared.gripper.manifest.max_width)?;
+        decode_action(action, &self.shared.params.workspace, self.shared.gripper.manifest.max_width)
+    }
+
+    /// Executes one grasp action ([`decode_action`]'s rules) and judges it.
+    pub fn step(&mut self, action: &[Real]) -> Result<StepResult, EnvError> {
+        let grasp = self.check_step(action)?;
+        let shared = self.shared.clone();
+        let ep = self.episode.as_mut().expect("checked above");
         let result = in_process_pool(|| attempt(&shared, ep, &grasp));
         let (outcome, judged) = result?;
         let cfg = &shared.params.grasp;
@@ -470,11 +476,14 @@ pub fn reset_many(
 }
 
 /// Steps every env with its action in parallel (one rapier world per env, on rayon): the
-/// native vector env's batch step.
-pub fn step_many(envs: &mut [GraspEnv], actions: &[Vec<Real>]) -> Vec<Result<StepResult, EnvError>> {
+/// native vector env's batch step. Every env and action is checked first, so a refused action
+/// steps no env at all.
+pub fn step_many(envs: &mut [GraspEnv], actions: &[Vec<Real>]) -> Result<Vec<StepResult>, EnvError> {
     if actions.len() != envs.len() {
-        let e = || EnvError::parameter("actions", actions.len(), format!("one per env ({})", envs.len()));
-        return (0..envs.len()).map(|_| Err(e())).collect();
+        return Err(EnvError::parameter("actions", actions.len(), format!("one per env ({})", envs.len())));
+    }
+    for (env, a) in envs.iter().zip(actions) {
+        env.check_step(a)?;
     }
     in_process_pool(|| envs.par_iter_mut().zip(actions).map(|(env, a)| env.step(a)).collect())
 }

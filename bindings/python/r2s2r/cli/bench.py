@@ -19,13 +19,13 @@ def add_parser(sub) -> None:
         "env: grasp attempts per second through R2S2RGrasp (reset + step, observation included), "
         "single env vs the native vector env",
     )
-    p.add_argument("--repeats", type=int, default=5, help="objects: timed repetitions (default 5)")
+    p.add_argument("--repeats", type=int, default=5, help="objects, env: timed repetitions (default 5)")
     p.add_argument("--seed", type=int, default=0, help="objects: seed (default 0)")
     p.add_argument("--trials", type=int, default=20, help="can-grasp: timed trials per variant (default 20)")
     p.add_argument("--warmup", type=int, default=3, help="can-grasp: untimed trials first (default 3)")
     p.add_argument("--label", default="default", help="can-grasp: configuration name in the JSON line")
     p.add_argument("--variant", choices=["single", "clutter", "both"], default="both", help="can-grasp variant")
-    p.add_argument("--attempts", type=int, default=20, help="env: timed grasp attempts per setting (default 20)")
+    p.add_argument("--attempts", type=int, default=20, help="env: grasp attempts per timed pass (default 20)")
     p.add_argument("--num-envs", type=int, default=2, help="env: sub-envs of the native vector env (default 2)")
     p.add_argument(
         "--scene-variant",
@@ -79,7 +79,12 @@ def top_down_actions(obs: dict, env):
 
 
 def bench_env(args) -> dict:
-    """Median seconds per reset + step (one grasp attempt each), single env and native vector env."""
+    """Grasp attempts per second (reset + policy + step, observation included), single env and
+    native vector env, over the same episodes; the median of ``--repeats`` timed passes.
+
+    Process CPU time (all threads) per attempt is reported beside the wall time: on a loaded
+    machine the wall time mostly measures waiting for a core, the CPU time still the work.
+    """
     import statistics
     import time
 
@@ -89,43 +94,46 @@ def bench_env(args) -> dict:
     kwargs = {"variant": args.scene_variant, "obs_mode": args.obs_mode}
     if args.policy == "top-down":
         kwargs.update(obs_mode="pointcloud", target="random")
-    out = {"attempts": args.attempts, "num_envs": args.num_envs, "seed": args.seed, "policy": args.policy, **kwargs}
+    n = args.num_envs
+    out = {"attempts": args.attempts, "repeats": args.repeats, "num_envs": n, "policy": args.policy, **kwargs}
     env = gym.make("R2S2RGrasp", **kwargs)
-    env.action_space.seed(args.seed)
+    # Sub-env i reset with seed s runs what R2S2RGraspEnv.reset(seed=s) runs, so the vector env
+    # times the very same episodes; its resets are explicit (autoreset disabled) and timed.
+    vec = gym.make_vec("R2S2RGrasp", num_envs=n, autoreset_mode="disabled", **kwargs)
+    seeds = [args.seed + k for k in range(args.attempts - args.attempts % n)]
 
-    def act(obs, batched: bool):
+    def act(obs: dict, seeds: list[int]) -> np.ndarray:
+        """(len(seeds), 8) actions; a random action depends only on its episode's seed."""
         if args.policy == "random":
-            return None
-        if batched:
-            return top_down_actions(obs, single_env)
-        return top_down_actions({k: v[None] for k, v in obs.items()}, single_env)[0]
+            return np.stack([np.random.default_rng(s).uniform(-1, 1, 8) for s in seeds]).astype(np.float32)
+        return top_down_actions(obs, env.unwrapped)
 
-    single_env = env.unwrapped
-    times, successes = [], 0
-    for k in range(args.attempts + 2):
-        t = time.perf_counter()
-        obs, _ = env.reset(seed=args.seed + k)
-        a = act(obs, False)
-        _, _, _, _, info = env.step(env.action_space.sample() if a is None else a)
-        if k >= 2:  # the first episodes fill the per-scene caches
-            times.append(time.perf_counter() - t)
-            successes += info["is_success"]
-    single = statistics.median(times)
-    out["single"] = {"median_s_per_attempt": single, "attempts_per_s": 1.0 / single, "successes": successes}
-    vec = gym.make_vec("R2S2RGrasp", num_envs=args.num_envs, **kwargs)
-    obs, _ = vec.reset(seed=args.seed)
-    vec.action_space.seed(args.seed)
-    steps = max(1, args.attempts // args.num_envs)
-    times, successes = [], 0
-    for k in range(steps + 2):
-        t = time.perf_counter()
-        a = act(obs, True)
-        # Every sub-env grasps, then resets in the same step: its next observation is included.
-        obs, reward, _, _, _ = vec.step(np.asarray(vec.action_space.sample()) if a is None else a)
-        if k >= 2:
-            times.append(time.perf_counter() - t)
-            successes += int(reward.sum())
-    step = statistics.median(times)
-    out["vector"] = {"median_s_per_step": step, "attempts_per_s": args.num_envs / step, "successes": successes}
+    def single_pass() -> int:
+        wins = 0
+        for s in seeds:
+            obs, _ = env.reset(seed=s)
+            wins += env.step(act({k: v[None] for k, v in obs.items()}, [s])[0])[4]["is_success"]
+        return wins
+
+    def vector_pass() -> int:
+        wins = 0
+        for i in range(0, len(seeds), n):
+            obs, _ = vec.reset(seed=seeds[i : i + n])
+            wins += int(vec.step(act(obs, seeds[i : i + n]))[1].sum())
+        return wins
+
+    for name, run_pass in (("single", single_pass), ("vector", vector_pass)):
+        run_pass()  # fills the per-scene caches (worlds, clean views)
+        rates, cpu = [], []
+        for _ in range(args.repeats):
+            t, c = time.perf_counter(), time.process_time()
+            wins = run_pass()
+            rates.append(len(seeds) / (time.perf_counter() - t))
+            cpu.append((time.process_time() - c) / len(seeds))
+        out[name] = {
+            "attempts_per_s": statistics.median(rates),
+            "cpu_s_per_attempt": statistics.median(cpu),
+            "successes": wins,
+        }
     out["speedup"] = out["vector"]["attempts_per_s"] / out["single"]["attempts_per_s"]
     return out

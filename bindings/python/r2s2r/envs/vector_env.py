@@ -13,9 +13,12 @@ from r2s2r.envs.grasp_env import PROTOCOL_VERSION, R2S2RGraspEnv
 
 class R2S2RGraspVectorEnv(VectorEnv):
     """``num_envs`` copies of :class:`R2S2RGraspEnv` (same keyword arguments) behind one Rust
-    batch. Every step runs all grasps in parallel; finished sub-envs reset in the same step
-    (``AutoresetMode.SAME_STEP``), their last observation and info under
-    ``info["final_obs"]`` and ``info["final_info"]``. Sub-env i is seeded with ``seed + i``.
+    batch. Every step runs all grasps in parallel. By default finished sub-envs reset in the
+    same step (``AutoresetMode.SAME_STEP``, for training), their last observation and info under
+    ``info["final_obs"]`` and ``info["final_info"]``; ``autoreset_mode="disabled"`` (for
+    evaluation) leaves the resets to ``reset(options={"reset_mask": m})`` or ``reset(seed=[...])``.
+    Sub-env i is seeded with ``seed + i`` (or the i-th seed of a list), and then runs the same
+    episodes as ``R2S2RGraspEnv.reset(seed=seed + i)``.
     """
 
     metadata = {
@@ -31,12 +34,18 @@ class R2S2RGraspVectorEnv(VectorEnv):
         render_mode: str | None = None,
         render_size: tuple[int, int] = (320, 240),
         max_episode_steps: int | None = None,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.SAME_STEP,
         **kwargs,
     ):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: {render_mode!r}, expected one of {self.metadata['render_modes']} or None")
         if max_episode_steps is not None:
             raise ValueError("max_episode_steps: episodes end by the task's own rules; leave it None")
+        names = {"same_step": AutoresetMode.SAME_STEP, "disabled": AutoresetMode.DISABLED}
+        mode = names.get(autoreset_mode, autoreset_mode)
+        if mode not in names.values():
+            raise ValueError(f"autoreset_mode: {autoreset_mode!r}, expected 'same_step' or 'disabled'")
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
         self._render_size = tuple(int(v) for v in render_size)
@@ -47,6 +56,7 @@ class R2S2RGraspVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._rngs: list[np.random.Generator] = [seeding.np_random()[0] for _ in range(self.num_envs)]
+        self._last_obs: dict[str, np.ndarray] | None = None
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
         if seed is not None:
@@ -56,13 +66,25 @@ class R2S2RGraspVectorEnv(VectorEnv):
             # Each sub-env's stream is the one R2S2RGraspEnv.reset(seed=s) starts: the same episodes.
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
         mask = None if options is None else options.get("reset_mask")
+        if mask is not None and self._last_obs is None:
+            raise ValueError("reset(options={'reset_mask': ...}) needs a full reset() first")
         idx = list(range(self.num_envs)) if mask is None else [int(i) for i in np.flatnonzero(mask)]
         obs, infos = self._core.reset(idx, self._draw(idx), **_core.reset_options(options))
+        if len(idx) < self.num_envs:
+            # Sub-envs outside the mask keep their last observation, as in SyncVectorEnv.
+            full = {k: v.copy() for k, v in self._last_obs.items()}
+            for k, v in obs.items():
+                full[k][idx] = v
+            obs = full
+        self._last_obs = obs
         return obs, self._merge(infos, idx)
 
     def step(self, actions):
         obs, reward, terminated, truncated, infos = self._core.step(_core.action_rows(actions, self.num_envs))
         done = [int(i) for i in np.flatnonzero(terminated | truncated)]
+        if self.metadata["autoreset_mode"] == AutoresetMode.DISABLED:
+            self._last_obs = obs
+            return obs, reward, terminated, truncated, self._merge(infos, range(self.num_envs))
         running = [i for i in range(self.num_envs) if i not in set(done)]
         info = self._merge([infos[i] for i in running], running)
         if done:
@@ -77,6 +99,7 @@ class R2S2RGraspVectorEnv(VectorEnv):
                 for k, v in new_obs.items():
                     obs[k][i] = v[j]
             info = self._merge(new_infos, done, info)
+        self._last_obs = obs
         return obs, reward, terminated, truncated, info
 
     def render(self):
