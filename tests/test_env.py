@@ -213,3 +213,41 @@ def test_native_vector_env_without_autoreset_leaves_resets_to_the_caller():
         envs.step(np.zeros((2, 8), dtype=np.float32))  # sub-env 1 still waits for its reset
     envs.reset(options={"reset_mask": np.array([False, True])})
     assert envs.step(np.zeros((2, 8), dtype=np.float32))[2].all()
+
+
+def test_a_replica_runs_the_physics_while_the_cameras_see_the_scene(can_scenes, tmp_path):
+    height, diameter = can_size(can_scenes)
+    scene = json.loads((can_scenes / "test_can.json").read_text())
+    # A replica whose can stands 20 cm off: the same grasp now closes on air.
+    scene.update(id="test_can_replica", source={"kind": "replica", "scene": "test_can", "method": "ground_truth"})
+    scene["objects"][0]["pose"]["position"] = [0.2, 0.0, 0.0]
+    shutil.copytree(can_scenes / "meshes", tmp_path / "meshes")
+    (tmp_path / "test_can_replica.json").write_text(json.dumps(scene))
+    grasp = top_down(0.0, 0.0, height - 0.03)
+    env = gym.make("R2S2RGrasp", scenes=can_scenes, split="all", replica=tmp_path, obs_mode="pointcloud")
+    obs, _ = env.reset(seed=3)
+    seen = obs["points"][obs["segmentation"] == 1]
+    assert np.abs(seen[:, :2].mean(axis=0)).max() < 0.02, "the cameras must see the scene's can"
+    _, _, _, _, info = env.step(env.unwrapped.grasp_to_action(grasp, diameter + 0.005))
+    assert info["failure_reason"] == "empty", info
+    with pytest.raises(ValueError, match="original variant"):
+        gym.make("R2S2RGrasp", scenes=can_scenes, split="all", replica=tmp_path, variant="rearranged")
+    with pytest.raises(r2s2r.R2S2RError, match="no replica of scene test_can"):
+        gym.make("R2S2RGrasp", scenes=can_scenes, split="all", replica=can_scenes)
+
+
+def test_clutter_removal_takes_the_grasped_object_away_and_keeps_the_other_ids():
+    scene = json.loads((DEFAULT / "test_0003.json").read_text())
+    i = next(k for k, o in enumerate(scene["objects"]) if o["object"] == "can_0102")
+    x, y, _ = scene["objects"][i]["pose"]["position"]
+    pose = np.eye(4)
+    pose[:3, :3] = [[0, 1, 0], [1, 0, 0], [0, 0, -1]]  # top-down, closing along world y
+    pose[:3, 3] = [x, y, 0.11]  # 3 cm below the 14 cm can's top
+    env = gym.make("R2S2RClutterRemoval")
+    obs, info = env.reset(seed=0, options={"scene_id": "test_0003"})
+    n = info["objects_left"]
+    assert set(np.unique(obs["segmentation"])) - {0, 65535} == set(range(1, n + 1))
+    obs, reward, terminated, truncated, info = env.step(env.unwrapped.grasp_to_action(pose, 0.063))
+    assert info["is_success"] and info["grasped_object_id"] == i + 1 and reward == 1.0, info
+    assert not (terminated or truncated) and info["objects_left"] == n - 1
+    assert set(np.unique(obs["segmentation"])) - {0, 65535} == set(range(1, n + 1)) - {i + 1}
