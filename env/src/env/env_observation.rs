@@ -72,44 +72,66 @@ pub(crate) fn observe_views(
         }
         ObsMode::Tsdf => {
             let tp = workspace.tsdf_params(params.tsdf_resolution);
-            let mut tsdf = Tsdf::new(tp.clone())?;
+            let mut tsdf = Tsdf::new(tp)?;
             for (d, c) in depths.iter().zip(cameras) {
                 tsdf.integrate(d, c)?;
             }
             let (pts, pids) = fuse_views(&depths, &masks, cameras)?;
-            let r = tp.resolution;
-            let voxel = tp.size / r as f64;
-            let mut labelled: Vec<(usize, u16)> = pts
-                .iter()
-                .zip(&pids)
-                .filter(|(_, id)| **id != BACKGROUND_ID)
-                .filter_map(|(p, &id)| {
-                    let c: Vec<f64> = (0..3).map(|a| ((p[a] - tp.origin[a]) / voxel).floor()).collect();
-                    c.iter()
-                        .all(|&x| x >= 0.0 && x < r as f64)
-                        .then(|| (tsdf.index(c[0] as usize, c[1] as usize, c[2] as usize), id))
-                })
-                .collect();
-            labelled.sort_unstable();
-            let mut seg = vec![BACKGROUND_ID; r * r * r];
-            // Majority vote per voxel over runs of the sorted (voxel, id) pairs; ties go to the
-            // smaller id, so the grid does not depend on point order.
-            let mut best: Option<(usize, u16, usize)> = None;
-            let mut i = 0;
-            while i < labelled.len() {
-                let j = labelled[i..].iter().position(|x| *x != labelled[i]).map_or(labelled.len(), |k| i + k);
-                let (voxel, id, n) = (labelled[i].0, labelled[i].1, j - i);
-                match best {
-                    Some((v, _, m)) if v == voxel && m >= n => {}
-                    _ => best = Some((voxel, id, n)),
-                }
-                seg[voxel] = best.expect("just set").1;
-                i = j;
-            }
+            let seg = voxel_labels(&pts, &pids, &tsdf);
             EnvObservation { tsdf: tsdf.vgn_grid(), segmentation: seg, ..Default::default() }
         }
     };
     Ok(Seen { obs, first_depth, visible })
+}
+
+/// Per voxel of `tsdf`'s grid, the most frequent id of the labelled points inside it (ties go to
+/// the smaller id, so the grid does not depend on point order); background where none falls.
+fn voxel_labels(points: &[crate::math::Point3], ids: &[u16], tsdf: &Tsdf) -> Vec<u16> {
+    let p = &tsdf.params;
+    let r = p.resolution;
+    let voxel = tsdf.voxel_size();
+    let cell = |x: f64, a: usize| {
+        let c = ((x - p.origin[a]) / voxel).floor();
+        (c >= 0.0 && c < r as f64).then_some(c as usize)
+    };
+    // Bucket the ids by voxel (a counting sort), then vote within each bucket.
+    let mut voxel_of: Vec<(usize, u16)> = Vec::with_capacity(points.len());
+    for (q, &id) in points.iter().zip(ids).filter(|(_, id)| **id != BACKGROUND_ID) {
+        if let (Some(x), Some(y), Some(z)) = (cell(q.x, 0), cell(q.y, 1), cell(q.z, 2)) {
+            voxel_of.push((tsdf.index(x, y, z), id));
+        }
+    }
+    let mut start = vec![0usize; r * r * r + 1];
+    for &(v, _) in &voxel_of {
+        start[v + 1] += 1;
+    }
+    for v in 0..r * r * r {
+        start[v + 1] += start[v];
+    }
+    let mut fill = start.clone();
+    let mut bucketed = vec![0u16; voxel_of.len()];
+    for &(v, id) in &voxel_of {
+        bucketed[fill[v]] = id;
+        fill[v] += 1;
+    }
+    let mut seg = vec![BACKGROUND_ID; r * r * r];
+    for (v, label) in seg.iter_mut().enumerate() {
+        let bucket = &mut bucketed[start[v]..start[v + 1]];
+        if bucket.is_empty() {
+            continue;
+        }
+        bucket.sort_unstable();
+        let (mut best, mut best_n, mut i) = (bucket[0], 0, 0);
+        while i < bucket.len() {
+            let n = bucket[i..].iter().take_while(|&&b| b == bucket[i]).count();
+            if n > best_n {
+                (best, best_n) = (bucket[i], n);
+            }
+            i += n;
+        }
+        *label = best;
+    }
+    seg
 }
 
 /// Fuses the views, keeps the points inside the workspace and draws exactly `n` of them:
