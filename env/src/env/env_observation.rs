@@ -171,3 +171,23 @@ fn sample_points(
 
 /// Stream of the point sampling, apart from the noise streams keyed by the same seed.
 const SAMPLE_STREAM: u64 = 1 << 40;
+
+#[cfg(test)]
+mod test {
+    use super::*;
+    use crate::math::Point3;
+    use crate::sensing::TsdfParams;
+
+    #[test]
+    fn voxel_labels_take_the_majority_and_break_ties_towards_the_smaller_id() {
+        let tsdf =
+            Tsdf::new(TsdfParams { origin: [0.0; 3], size: 1.0, resolution: 2, ..TsdfParams::default() }).unwrap();
+        let (a, b, out) = (Point3::new(0.1, 0.2, 0.3), Point3::new(0.9, 0.8, 0.7), Point3::new(1.5, 0.5, 0.5));
+        let points = [a, b, a, b, a, b, b, out, a, a];
+        let ids = [3, 7, 5, 5, 3, 7, 5, 9, BACKGROUND_ID, BACKGROUND_ID];
+        let seg = voxel_labels(&points, &ids, &tsdf);
+        assert_eq!(seg[tsdf.index(0, 0, 0)], 3, "two 3s beat one 5; background points do not vote");
+        assert_eq!(seg[tsdf.index(1, 1, 1)], 5, "two 5s tie two 7s");
+        assert_eq!(seg.iter().filter(|&&s| s != BACKGROUND_ID).count(), 2, "{seg:?}");
+    }
+}
