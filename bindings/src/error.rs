@@ -3,6 +3,7 @@
 use pyo3::exceptions::{PyException, PyFileNotFoundError, PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use r2s2r_env::grasp::GraspError;
+use r2s2r_env::env::EnvError;
 use r2s2r_env::gripper::GripperError;
 use r2s2r_env::mesh::MeshError;
 use r2s2r_env::objects::ObjectError;
@@ -34,6 +35,8 @@ pub enum Error {
     Gripper(GripperError),
     /// Grasp candidates or labels could not be made, read or written.
     Grasp(GraspError),
+    /// The Gymnasium env refused a parameter, an action or a call order.
+    Env(EnvError),
     /// A bad argument from Python.
     Argument(String),
     /// Rust panicked: a bug, reported rather than crashing the interpreter.
@@ -81,6 +84,19 @@ impl From<GripperError> for Error {
     }
 }
 
+impl From<EnvError> for Error {
+    fn from(e: EnvError) -> Self {
+        // Errors of the stages below keep their own mapping (FileNotFoundError and so on).
+        match e {
+            EnvError::Scene(x) => Error::Scene(x),
+            EnvError::Sensing(x) => Error::Sensing(x),
+            EnvError::Sim(x) => Error::Sim(x),
+            EnvError::Gripper(x) => Error::Gripper(x),
+            other => Error::Env(other),
+        }
+    }
+}
+
 fn is_not_found(e: &std::io::Error) -> bool {
     e.kind() == std::io::ErrorKind::NotFound
 }
@@ -104,6 +120,9 @@ impl From<Error> for PyErr {
             {
                 PyFileNotFoundError::new_err(e_to_string(&e))
             }
+            Error::Env(EnvError::BadParameter { .. } | EnvError::BadAction { .. }) => {
+                PyValueError::new_err(e_to_string(&e))
+            }
             Error::Sim(SimError::BadConfig { .. } | SimError::BadGrasp { .. })
             | Error::Grasp(GraspError::BadParameter { .. }) => PyValueError::new_err(e_to_string(&e)),
             Error::Grasp(GraspError::Interrupted { .. }) => PyKeyboardInterrupt::new_err(e_to_string(&e)),
@@ -124,6 +143,7 @@ fn e_to_string(e: &Error) -> String {
         Error::Sim(x) => x.to_string(),
         Error::Gripper(x) => x.to_string(),
         Error::Grasp(x) => x.to_string(),
+        Error::Env(x) => x.to_string(),
         Error::Argument(x) | Error::Panic(x) => x.clone(),
     }
 }

@@ -4,6 +4,7 @@
 use pyo3::prelude::*;
 
 mod detach;
+mod env;
 mod error;
 mod label;
 mod objects;
@@ -17,6 +18,7 @@ fn _r2s2r(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     error::register(m)?;
     label::register(m)?;
+    env::register(m)?;
     objects::register(m)?;
     scenes::register(m)?;
     sensing::register(m)?;

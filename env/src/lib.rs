@@ -14,6 +14,7 @@
 
 pub mod bench;
 pub mod grasp;
+pub mod env;
 pub mod gripper;
 pub mod io;
 pub mod math;
