@@ -2,8 +2,8 @@
 
 use pyo3::exceptions::{PyException, PyFileNotFoundError, PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
-use r2s2r_env::grasp::GraspError;
 use r2s2r_env::env::EnvError;
+use r2s2r_env::grasp::GraspError;
 use r2s2r_env::gripper::GripperError;
 use r2s2r_env::mesh::MeshError;
 use r2s2r_env::objects::ObjectError;

@@ -13,8 +13,8 @@
 #![warn(missing_docs)]
 
 pub mod bench;
-pub mod grasp;
 pub mod env;
+pub mod grasp;
 pub mod gripper;
 pub mod io;
 pub mod math;

@@ -267,7 +267,8 @@ fn mimic_linkage_and_package_uris_load_from_a_user_root_and_grasp() {
     assert!(g.joints.iter().filter(|j| j.coupling != (1.0, 0.0)).count() == 0, "all mimics are 1:1 here");
     assert_eq!(g.joints.len(), 6);
     let scene = clutter_scene(can_model("can_t", 0.03, 0.12));
-    let out = simulate_grasp(&scene, &g, &top_down(0.0, 0.0, 0.1, 0.06), 0, 3, &quiet()).unwrap();
+    // The same 3 cm deep grasp as the lift tests: 2 cm leaves the short pads on the can's bevel.
+    let out = simulate_grasp(&scene, &g, &top_down(0.0, 0.0, 0.09, 0.06), 0, 3, &quiet()).unwrap();
     assert!(out.is_success, "{out:?}");
 }
 

@@ -113,6 +113,17 @@ impl GraspWorld {
         config.validate()?;
         let sw = SceneWorld::build(scene, &config.world)?;
         let SceneWorld { mut world, table, bodies: object_bodies, colliders: object_colliders } = sw;
+        // Let the resting objects fall asleep before the gripper joins (stepping
+        // it would leave its joints' impulses in the snapshot), so a trial simulates only
+        // what the gripper touches (contact wakes a body). rapier sleeps a body after 2 s at
+        // rest; objects that never settle stay awake and are simulated as before.
+        for _ in 0..(SLEEP_WAIT / config.world.dt as Real) as usize {
+            if object_bodies.iter().all(|h| world.bodies[*h].is_sleeping()) {
+                break;
+            }
+            world.step();
+        }
+        let rest_poses = object_bodies.iter().map(|h| from_glam_pose(world.bodies[*h].position())).collect();
         let park = Isometry3::translation(0.0, 0.0, PARK_HEIGHT);
         let q_open = gripper.manifest.open_value;
         let poses = gripper.link_poses(q_open);
@@ -187,16 +198,6 @@ impl GraspWorld {
                 link = gripper.joints.iter().find(|j| j.child == link).map_or(0, |j| j.parent);
             }
         }
-        // Let the resting objects fall asleep before the snapshot, so a trial simulates only
-        // what the gripper touches (contact wakes a body). rapier sleeps a body after 2 s at
-        // rest; objects that never settle stay awake and are simulated as before.
-        for _ in 0..(SLEEP_WAIT / config.world.dt as Real) as usize {
-            if object_bodies.iter().all(|h| world.bodies[*h].is_sleeping()) {
-                break;
-            }
-            world.step();
-        }
-        let rest_poses = object_bodies.iter().map(|h| from_glam_pose(world.bodies[*h].position())).collect();
         let mut statics: Vec<(Isometry3, SharedShape)> = Vec::new();
         for &h in std::iter::once(&table).chain(&object_colliders) {
             let c = &world.colliders[h];
@@ -280,6 +281,9 @@ impl GraspWorld {
         out.executed_pose = executed;
 
         let mut world = self.snapshot.restore();
+        // The target is about to be squeezed: simulate it from the start rather than rely on a
+        // contact to wake it (linkage fingers can press a sleeping body without waking it).
+        world.bodies[self.object_bodies[target]].wake_up(true);
         self.place_gripper(&mut world, &back(&executed, cfg.pregrasp_distance), q_pre);
         let dt = cfg.world.dt as Real;
         let steps = |t: Real| ((t / dt).round() as usize).max(1);
