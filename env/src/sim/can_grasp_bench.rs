@@ -100,11 +100,8 @@ impl Trial {
         let params = WorldParams::default();
         let mut w = PhysicsWorld::new();
         w.gravity = Vector::new(0.0, 0.0, -9.81);
-        let ip = &mut w.integration_parameters;
-        ip.dt = DT;
-        ip.contact_softness.natural_frequency = params.contact_frequency;
-        ip.static_contact_softness.natural_frequency = 2.0 * params.contact_frequency;
-        ip.num_solver_iterations = params.solver_iterations;
+        params.apply(&mut w.integration_parameters);
+        w.integration_parameters.dt = DT;
         let table = w.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.025)));
         w.insert_collider(ColliderBuilder::cuboid(0.5, 0.5, 0.025).friction(FRICTION), Some(table));
         // Dropped from 0.1 mm: an exactly touching start can get a wrong first normal.

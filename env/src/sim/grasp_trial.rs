@@ -27,6 +27,8 @@ const MIN_LINK_MASS: f32 = 0.05;
 /// Motor damping over stiffness, s (the peers' kd/kp). Much more damping makes rapier's
 /// ForceBased motor a soft constraint that squeezes with a few newtons instead of the cap.
 const DAMPING_RATIO: Real = 0.01;
+/// Steps between checks, during the lift, that the target is still between the fingers.
+const LET_GO_CHECK: usize = 12;
 /// Longest wait for the scene's objects to fall asleep before the snapshot, s.
 const SLEEP_WAIT: Real = 4.0;
 
@@ -316,11 +318,17 @@ impl GraspWorld {
         // Lift along world z, then shake.
         let lifted = |dz: Real| Translation3::new(0.0, 0.0, dz) * executed;
         let n = steps(cfg.lift_time);
+        let mut let_go = false;
         for k in 1..=n {
             self.step(&mut world, &lifted(cfg.lift_height * k as Real / n as Real), q_closed, 0.0);
             out.steps += 1;
+            if k % LET_GO_CHECK == 0 && self.touch_sides(&world, target_col) != [true, true] {
+                // Out of the fingers mid-lift, the target only falls: a slip, known already.
+                let_go = true;
+                break;
+            }
         }
-        if cfg.shake_cycles > 0 {
+        if cfg.shake_cycles > 0 && !let_go {
             let top = lifted(cfg.lift_height);
             let y = top.rotation * Vector3::y();
             for dir in [Vector3::z(), y] {

@@ -34,6 +34,20 @@ impl Default for WorldParams {
     }
 }
 
+impl WorldParams {
+    /// Sets rapier's integration parameters to these settings (gravity is the world's own).
+    pub fn apply(&self, ip: &mut IntegrationParameters) {
+        ip.dt = self.dt;
+        ip.contact_softness.natural_frequency = self.contact_frequency;
+        ip.static_contact_softness.natural_frequency = 2.0 * self.contact_frequency;
+        ip.num_solver_iterations = self.solver_iterations;
+        // rapier 0.36 sweeps every "fast" dynamic body each step, and rebuilds the mass
+        // properties of each convex piece to do it: two thirds of a mug trial's time. Nothing in
+        // a grasp moves more than a millimetre a step, so there is nothing to tunnel.
+        ip.max_ccd_substeps = 0;
+    }
+}
+
 /// A rapier world holding a scene: a fixed table and one dynamic body per object.
 pub struct SceneWorld {
     /// The rapier world.
@@ -52,15 +66,7 @@ impl SceneWorld {
     pub fn build(scene: &Scene, params: &WorldParams) -> Result<SceneWorld, SimError> {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, params.gravity);
-        let ip = &mut world.integration_parameters;
-        ip.dt = params.dt;
-        ip.contact_softness.natural_frequency = params.contact_frequency;
-        ip.static_contact_softness.natural_frequency = 2.0 * params.contact_frequency;
-        ip.num_solver_iterations = params.solver_iterations;
-        // rapier 0.36 sweeps every "fast" dynamic body each step, and rebuilds the mass
-        // properties of each convex piece to do it: two thirds of a mug trial's time. Nothing in
-        // a grasp moves more than a millimetre a step, so there is nothing to tunnel.
-        ip.max_ccd_substeps = 0;
+        params.apply(&mut world.integration_parameters);
 
         let [hx, hy] = scene.table.half_extents;
         let h = params.table_half_thickness;
