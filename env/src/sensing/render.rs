@@ -1,17 +1,16 @@
-//! Exact depth, instance masks and shaded pictures by ray casting the scene's meshes (parry BVH,
-//! rows in parallel with rayon). Headless: no GL, no display.
+//! Exact depth, instance masks and shaded pictures of a scene's meshes, by pinhole
+//! rasterization (see `raster`: the same answers as casting each pixel's ray, in rows of bands
+//! in parallel with rayon). Headless: no GL, no display.
 
-use rapier3d::math::Vector as GVec;
-use rapier3d::parry::bounding_volume::Aabb;
-use rapier3d::parry::partitioning::{Bvh, BvhBuildStrategy};
-use rapier3d::parry::query::{Ray, RayCast};
-use rapier3d::parry::shape::TriMesh as ParryMesh;
-use rayon::prelude::*;
+use std::ops::Range;
 
+use super::raster::{self, NO_HIT, rasterize, ray_triangle};
 use super::{Camera, RgbImage, SensingError};
-use crate::math::{Point3, Real, Vector3, to_glam_point, to_glam_vector};
+use crate::math::{Point3, Real, Vector3};
 use crate::mesh::TriMesh;
 use crate::scene::Scene;
+
+pub use super::raster::MIN_DEPTH;
 
 /// Mask value of pixels whose ray hits nothing.
 pub const BACKGROUND_ID: u16 = 0;
@@ -35,12 +34,16 @@ pub struct DepthView {
     pub mask: Vec<u16>,
 }
 
-/// The scene's surfaces in world coordinates, indexed for ray casting. Build once, render many
-/// cameras; it holds no reference to the scene, so it also works for replicas and edited scenes.
+/// The scene's surfaces in world coordinates, as one triangle soup with a mask id per
+/// triangle. Build once, render many cameras; it holds no reference to the scene, so it also
+/// works for replicas and edited scenes.
 pub struct Renderer {
-    shapes: Vec<ParryMesh>,
+    vertices: Vec<Point3>,
+    triangles: Vec<[u32; 3]>,
+    /// Mask id of each triangle.
     ids: Vec<u16>,
-    bvh: Bvh,
+    /// The triangles of each input mesh, with its id.
+    meshes: Vec<(Range<usize>, u16)>,
 }
 
 impl Renderer {
@@ -60,75 +63,74 @@ impl Renderer {
         Self::from_meshes(meshes)
     }
 
-    /// Indexes world-frame meshes, each with the mask id it renders as.
+    /// Indexes world-frame meshes, each with the mask id it renders as. A mesh with a
+    /// non-finite vertex or an index past its vertices is refused, naming it.
     pub fn from_meshes(meshes: Vec<(TriMesh, u16)>) -> Result<Renderer, SensingError> {
-        let mut shapes = Vec::with_capacity(meshes.len());
-        let mut ids = Vec::with_capacity(meshes.len());
+        let total: usize = meshes.iter().map(|(m, _)| m.triangles.len()).sum();
+        let mut r = Renderer {
+            vertices: Vec::new(),
+            triangles: Vec::with_capacity(total),
+            ids: Vec::with_capacity(total),
+            meshes: Vec::with_capacity(meshes.len()),
+        };
         for (k, (m, id)) in meshes.into_iter().enumerate() {
-            let verts = m.vertices.iter().map(to_glam_point).collect();
-            let shape = ParryMesh::new(verts, m.triangles)
-                .map_err(|_| SensingError::parameter("mesh", k, "rejected by parry (empty or degenerate)"))?;
-            shapes.push(shape);
-            ids.push(id);
+            if m.vertices.iter().any(|p| !p.coords.iter().all(|c| c.is_finite())) {
+                return Err(SensingError::parameter("mesh", k, "has a non-finite vertex"));
+            }
+            let n = m.vertices.len() as u32;
+            if m.triangles.iter().any(|t| t.iter().any(|&i| i >= n)) {
+                return Err(SensingError::parameter("mesh", k, "has a triangle index past its vertices"));
+            }
+            if r.vertices.len() + m.vertices.len() >= u32::MAX as usize {
+                return Err(SensingError::parameter("mesh", k, "too many vertices in the scene (2^32)"));
+            }
+            let base = r.vertices.len() as u32;
+            let start = r.triangles.len();
+            r.triangles.extend(m.triangles.iter().map(|t| t.map(|i| i + base)));
+            r.ids.extend(std::iter::repeat_n(id, m.triangles.len()));
+            r.meshes.push((start..r.triangles.len(), id));
+            r.vertices.extend(m.vertices);
         }
-        let leaves: Vec<Aabb> = shapes.iter().map(|s| s.local_aabb()).collect();
-        let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &leaves);
-        Ok(Renderer { shapes, ids, bvh })
+        Ok(r)
     }
 
-    /// Nearest hit along `origin + t·dir` for t ≤ `max_t`: (shape index, t).
-    fn cast(&self, ray: &Ray, max_t: f32) -> Option<(usize, f32)> {
-        self.bvh
-            .cast_ray(ray, max_t, |i, best| self.shapes[i as usize].cast_local_ray(ray, best, true))
-            .map(|(i, t)| (i as usize, t))
-    }
-
-    /// World rays of one image row: origin and per-pixel directions whose camera-frame z is 1.
-    fn row_rays(camera: &Camera, v: usize) -> impl Iterator<Item = Ray> + '_ {
-        let origin = to_glam_point(&camera.position());
-        let k = camera.intrinsics;
-        (0..k.width).map(move |u| {
-            let d = camera.extrinsics.rotation * k.pixel_ray(u as Real, v as Real);
-            Ray::new(origin, to_glam_vector(&d))
-        })
+    /// Number of triangles indexed.
+    pub fn triangles(&self) -> usize {
+        self.triangles.len()
     }
 
     /// Renders z-depth and the instance mask. Any valid camera gets a well-defined image: one
     /// looking away from everything renders all zeros.
     pub fn render(&self, camera: &Camera) -> Result<DepthView, SensingError> {
         camera.validate(0)?;
-        let (w, h) = (camera.intrinsics.width, camera.intrinsics.height);
-        let mut depth = vec![0f32; w * h];
-        let mut mask = vec![BACKGROUND_ID; w * h];
-        depth.par_chunks_mut(w).zip(mask.par_chunks_mut(w)).enumerate().for_each(|(v, (drow, mrow))| {
-            for (u, ray) in Self::row_rays(camera, v).enumerate() {
-                if let Some((i, t)) = self.cast(&ray, MAX_DEPTH) {
-                    drow[u] = t;
-                    mrow[u] = self.ids[i];
-                }
-            }
-        });
-        Ok(DepthView { width: w, height: h, depth, mask })
+        let r = rasterize(&self.vertices, &self.triangles, camera, MAX_DEPTH as f64);
+        let mask = r.triangle.iter().map(|&t| if t == NO_HIT { BACKGROUND_ID } else { self.ids[t as usize] }).collect();
+        let k = camera.intrinsics;
+        Ok(DepthView { width: k.width, height: k.height, depth: r.depth, mask })
     }
 
     /// A Lambert-shaded picture lit from the camera, coloured by instance (table grey,
     /// background white). For looking at, not for measuring.
     pub fn render_rgb(&self, camera: &Camera) -> Result<RgbImage, SensingError> {
         camera.validate(0)?;
-        let (w, h) = (camera.intrinsics.width, camera.intrinsics.height);
+        let k = camera.intrinsics;
+        let (w, h) = (k.width, k.height);
+        let r = rasterize(&self.vertices, &self.triangles, camera, MAX_DEPTH as f64);
         let mut data = vec![255u8; w * h * 3];
-        data.par_chunks_mut(w * 3).enumerate().for_each(|(v, row)| {
-            for (u, ray) in Self::row_rays(camera, v).enumerate() {
-                let Some((i, t)) = self.cast(&ray, MAX_DEPTH) else { continue };
-                let hit = self.shapes[i].cast_local_ray_and_get_normal(&ray, t * 1.0001 + 1e-6, true);
-                let cos = hit.map_or(1.0, |hit| hit.normal.normalize().dot(ray.dir.normalize()).abs());
-                let shade = 0.25 + 0.75 * cos;
-                let base = instance_colour(self.ids[i]);
-                for c in 0..3 {
-                    row[3 * u + c] = (base[c] as f32 * shade).round().clamp(0.0, 255.0) as u8;
-                }
+        for (i, &t) in r.triangle.iter().enumerate() {
+            if t == NO_HIT {
+                continue;
             }
-        });
+            let [a, b, c] = self.triangles[t as usize].map(|v| self.vertices[v as usize]);
+            let n = (b - a).cross(&(c - a));
+            let d = camera.extrinsics.rotation * k.pixel_ray((i % w) as Real, (i / w) as Real);
+            let cos = n.try_normalize(1e-300).map_or(1.0, |n| n.dot(&d.normalize()).abs());
+            let shade = 0.25 + 0.75 * cos;
+            let base = instance_colour(self.ids[t as usize]);
+            for ch in 0..3 {
+                data[3 * i + ch] = (base[ch] as f64 * shade).round().clamp(0.0, 255.0) as u8;
+            }
+        }
         Ok(RgbImage { width: w, height: h, data })
     }
 
@@ -138,13 +140,22 @@ impl Renderer {
     /// meets is seen from behind, so one ray per object decides it.
     pub fn object_containing(&self, p: &Point3) -> Option<usize> {
         // An oblique direction, so the ray does not graze axis-aligned edges of boxes and cans.
-        let dir = GVec::new(0.267_261_24, 0.534_522_5, 0.801_783_7);
-        let ray = Ray::new(to_glam_point(p), dir);
-        self.shapes.iter().zip(&self.ids).filter(|(_, id)| **id != TABLE_ID).find_map(|(s, id)| {
-            let hit = s.cast_local_ray_and_get_normal(&ray, f32::MAX, false)?;
-            let tri = s.triangle(hit.subshape);
-            let n = (tri.b - tri.a).cross(tri.c - tri.a);
-            (n.dot(dir) > 0.0).then_some(*id as usize - 1)
+        let dir = [0.267_261_24, 0.534_522_5, 0.801_783_7];
+        let origin = [p.x, p.y, p.z];
+        self.meshes.iter().filter(|(_, id)| *id != TABLE_ID).find_map(|(range, id)| {
+            let (mut best, mut back) = (f64::INFINITY, false);
+            for t in &self.triangles[range.clone()] {
+                let q = t.map(|v| {
+                    let c = self.vertices[v as usize];
+                    [c.x, c.y, c.z]
+                });
+                if let Some(s) = ray_triangle(&origin, &dir, &q).filter(|&s| s >= 0.0 && s < best) {
+                    best = s;
+                    let n = raster::triangle_normal(&q);
+                    back = n[0] * dir[0] + n[1] * dir[1] + n[2] * dir[2] > 0.0;
+                }
+            }
+            back.then_some(*id as usize - 1)
         })
     }
 }

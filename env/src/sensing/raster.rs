@@ -1,0 +1,323 @@
+//! Exact pinhole rasterization of an indexed triangle soup: for every pixel centre, the nearest
+//! triangle its camera ray crosses and the z-depth of that crossing.
+//!
+//! Every ray of a pinhole view starts at the camera centre, so "the ray of pixel (u, v) crosses
+//! triangle T" is the same statement as "(u, v) lies inside T's projection", and the depth of
+//! the crossing follows in closed form from T's plane: 1/z is affine in (u, v). That makes this
+//! ray casting without a search structure. The inside tests run in f64 on per-vertex projections
+//! that neighbouring triangles share bit for bit, each edge's function is computed once from its
+//! lower-numbered vertex, and a top-left rule settles pixel centres exactly on an edge, so a
+//! centre on a shared edge belongs to exactly one of the two triangles (no cracks, no double
+//! hits). Triangles that reach behind [`MIN_DEPTH`] cannot be projected; their pixels are
+//! decided by an exact ray–triangle test instead.
+//!
+//! Work is split into bands of image rows, in parallel with rayon; each band visits its
+//! triangles in index order, so the output does not depend on the thread count.
+
+use rayon::prelude::*;
+
+use super::Camera;
+use crate::math::Point3;
+
+/// Surfaces closer to the camera plane than this (m) are not seen; it keeps projections finite.
+pub const MIN_DEPTH: f64 = 1e-4;
+
+/// Image rows per parallel band.
+const BAND: usize = 8;
+
+/// `Raster::triangle` of pixels that see nothing.
+pub(crate) const NO_HIT: u32 = u32::MAX;
+
+/// Per pixel (row-major): the z-depth of the first surface (0 = none) and its triangle.
+pub(crate) struct Raster {
+    pub depth: Vec<f32>,
+    pub triangle: Vec<u32>,
+}
+
+/// One edge's inside test: E(u, v) = a·u + (b·v + c) > 0, or = 0 when the edge is `closed`
+/// (top-left). Neighbours hold the same edge with every coefficient negated, which is exact.
+#[derive(Clone, Copy)]
+struct Edge {
+    a: f64,
+    b: f64,
+    c: f64,
+    closed: bool,
+}
+
+impl Edge {
+    /// The edge function of the segment lo → hi: positive to its left in image coordinates.
+    fn through(lo: [f64; 2], hi: [f64; 2]) -> Edge {
+        let (dx, dy) = (hi[0] - lo[0], hi[1] - lo[1]);
+        Edge { a: -dy, b: dx, c: dy * lo[0] - dx * lo[1], closed: false }
+    }
+
+    fn flipped(self, flip: bool) -> Edge {
+        if flip { Edge { a: -self.a, b: -self.b, c: -self.c, closed: self.closed } } else { self }
+    }
+
+    /// `row` is b·v + c for the pixel row.
+    #[inline(always)]
+    fn inside(&self, u: f64, row: f64) -> bool {
+        let e = self.a * u + row;
+        e > 0.0 || (e == 0.0 && self.closed)
+    }
+}
+
+/// Inclusive pixel rectangle.
+#[derive(Clone, Copy)]
+struct Rect {
+    u0: usize,
+    u1: usize,
+    v0: usize,
+    v1: usize,
+}
+
+/// What one triangle needs to cover its pixels.
+enum Prim {
+    /// Entirely in front of [`MIN_DEPTH`]: edge tests plus the inverse-depth plane
+    /// 1/z = w[0]·u + (w[1]·v + w[2]).
+    Flat { edges: [Edge; 3], w: [f64; 3], rect: Rect, tri: u32 },
+    /// Partly behind it: camera-frame corners for a ray–triangle test per pixel.
+    Near { q: [[f64; 3]; 3], rect: Rect, tri: u32 },
+}
+
+impl Prim {
+    fn rect(&self) -> Rect {
+        match self {
+            Prim::Flat { rect, .. } | Prim::Near { rect, .. } => *rect,
+        }
+    }
+}
+
+/// The camera's pinhole and world-to-camera transform, in f64.
+struct View {
+    rot: [[f64; 3]; 3],
+    eye: [f64; 3],
+    fx: f64,
+    fy: f64,
+    cx: f64,
+    cy: f64,
+    width: usize,
+    height: usize,
+}
+
+impl View {
+    fn new(camera: &Camera) -> View {
+        let r = camera.extrinsics.rotation.to_rotation_matrix();
+        let m = r.matrix();
+        let eye = camera.position();
+        let k = camera.intrinsics;
+        View {
+            // Rows of Rᵀ: world-to-camera rotation.
+            rot: std::array::from_fn(|i| std::array::from_fn(|j| m[(j, i)])),
+            eye: [eye.x, eye.y, eye.z],
+            fx: k.fx,
+            fy: k.fy,
+            cx: k.cx,
+            cy: k.cy,
+            width: k.width,
+            height: k.height,
+        }
+    }
+
+    fn to_camera(&self, p: &Point3) -> [f64; 3] {
+        let d = [p.x - self.eye[0], p.y - self.eye[1], p.z - self.eye[2]];
+        std::array::from_fn(|i| self.rot[i][0] * d[0] + self.rot[i][1] * d[1] + self.rot[i][2] * d[2])
+    }
+
+    fn project(&self, q: &[f64; 3]) -> [f64; 2] {
+        [self.fx * q[0] / q[2] + self.cx, self.fy * q[1] / q[2] + self.cy]
+    }
+
+    /// Pixels whose centres lie in [lo, hi], or `None` if that misses the image.
+    fn rect(&self, lo: [f64; 2], hi: [f64; 2]) -> Option<Rect> {
+        let (wm, hm) = ((self.width - 1) as f64, (self.height - 1) as f64);
+        let (u0, u1) = (lo[0].ceil().max(0.0), hi[0].floor().min(wm));
+        let (v0, v1) = (lo[1].ceil().max(0.0), hi[1].floor().min(hm));
+        // Written so that NaN bounds also give `None`.
+        if !(u0 <= u1 && v0 <= v1) {
+            return None;
+        }
+        Some(Rect { u0: u0 as usize, u1: u1 as usize, v0: v0 as usize, v1: v1 as usize })
+    }
+}
+
+fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Ray parameter t of the crossing of `origin + t·dir` with triangle `q` (either side), if any.
+pub(crate) fn ray_triangle(origin: &[f64; 3], dir: &[f64; 3], q: &[[f64; 3]; 3]) -> Option<f64> {
+    let (e1, e2) = (sub(&q[1], &q[0]), sub(&q[2], &q[0]));
+    let p = cross(dir, &e2);
+    let det = dot(&e1, &p);
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = sub(origin, &q[0]);
+    let b1 = dot(&s, &p) * inv;
+    if !(0.0..=1.0).contains(&b1) {
+        return None;
+    }
+    let r = cross(&s, &e1);
+    let b2 = dot(dir, &r) * inv;
+    if !(b2 >= 0.0 && b1 + b2 <= 1.0) {
+        return None;
+    }
+    Some(dot(&e2, &r) * inv)
+}
+
+/// Sets up triangle `tri` (corners `ids`) for the view, or `None` if no pixel can see it.
+fn setup(view: &View, cam: &[[f64; 3]], screen: &[[f64; 2]], ids: [u32; 3], tri: u32) -> Option<Prim> {
+    let q = ids.map(|i| cam[i as usize]);
+    let zmin = q[0][2].min(q[1][2]).min(q[2][2]);
+    let zmax = q[0][2].max(q[1][2]).max(q[2][2]);
+    if !(zmax >= MIN_DEPTH) {
+        return None;
+    }
+    if !(zmin >= MIN_DEPTH) {
+        // Clip to z ≥ MIN_DEPTH only to bound the pixels; the per-pixel test is exact anyway.
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for k in 0..3 {
+            let (a, b) = (q[k], q[(k + 1) % 3]);
+            let mut add = |p: [f64; 3]| {
+                let s = view.project(&p);
+                for i in 0..2 {
+                    lo[i] = lo[i].min(s[i]);
+                    hi[i] = hi[i].max(s[i]);
+                }
+            };
+            if a[2] >= MIN_DEPTH {
+                add(a);
+            }
+            if (a[2] >= MIN_DEPTH) != (b[2] >= MIN_DEPTH) {
+                let t = (MIN_DEPTH - a[2]) / (b[2] - a[2]);
+                add([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), MIN_DEPTH]);
+            }
+        }
+        return Some(Prim::Near { q, rect: view.rect(lo, hi)?, tri });
+    }
+    let s = ids.map(|i| screen[i as usize]);
+    let lo = [s[0][0].min(s[1][0]).min(s[2][0]), s[0][1].min(s[1][1]).min(s[2][1])];
+    let hi = [s[0][0].max(s[1][0]).max(s[2][0]), s[0][1].max(s[1][1]).max(s[2][1])];
+    let rect = view.rect(lo, hi)?;
+    // Edge k runs from corner k to corner k + 1; its function comes from the lower vertex id.
+    let edges: [Edge; 3] = std::array::from_fn(|k| {
+        let (i, j) = (ids[k], ids[(k + 1) % 3]);
+        if i < j {
+            Edge::through(screen[i as usize], screen[j as usize])
+        } else {
+            Edge::through(screen[j as usize], screen[i as usize]).flipped(true)
+        }
+    });
+    // Twice the signed area, from the edge opposite corner 2.
+    let area = edges[0].a * s[2][0] + (edges[0].b * s[2][1] + edges[0].c);
+    if !(area != 0.0 && area.is_finite()) || ids[0] == ids[1] || ids[1] == ids[2] || ids[2] == ids[0] {
+        return None;
+    }
+    let edges = edges.map(|e| {
+        let e = e.flipped(area < 0.0);
+        Edge { closed: e.a > 0.0 || (e.a == 0.0 && e.b > 0.0), ..e }
+    });
+    // 1/z on the triangle's plane n·p = k along the pixel ray ((u − cx)/fx, (v − cy)/fy, 1).
+    let n = cross(&sub(&q[1], &q[0]), &sub(&q[2], &q[0]));
+    let k = dot(&n, &q[0]);
+    if !(k != 0.0 && k.is_finite()) {
+        return None;
+    }
+    let (a, b) = (n[0] / view.fx, n[1] / view.fy);
+    let w = [a / k, b / k, (n[2] - a * view.cx - b * view.cy) / k];
+    Some(Prim::Flat { edges, w, rect, tri })
+}
+
+/// Rasterizes the triangles (corners index `vertices`, world frame) in `camera`'s view. Only
+/// surfaces with z in [`MIN_DEPTH`], `max_depth`) are seen.
+pub(crate) fn rasterize(vertices: &[Point3], triangles: &[[u32; 3]], camera: &Camera, max_depth: f64) -> Raster {
+    let view = View::new(camera);
+    let (w, h) = (view.width, view.height);
+    let cam: Vec<[f64; 3]> = vertices.par_iter().with_min_len(4096).map(|p| view.to_camera(p)).collect();
+    let screen: Vec<[f64; 2]> = cam.par_iter().with_min_len(4096).map(|q| view.project(q)).collect();
+    let prims: Vec<Prim> = triangles
+        .par_iter()
+        .with_min_len(2048)
+        .enumerate()
+        .filter_map(|(t, ids)| setup(&view, &cam, &screen, *ids, t as u32))
+        .collect();
+    let bands = h.div_ceil(BAND);
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
+    for (i, p) in prims.iter().enumerate() {
+        let r = p.rect();
+        for bin in &mut bins[r.v0 / BAND..=r.v1 / BAND] {
+            bin.push(i as u32);
+        }
+    }
+    let mut depth = vec![0f32; w * h];
+    let mut triangle = vec![NO_HIT; w * h];
+    let far = 1.0 / max_depth;
+    depth.par_chunks_mut(BAND * w).zip(triangle.par_chunks_mut(BAND * w)).zip(&bins).enumerate().for_each(
+        |(band, ((dout, tout), bin))| {
+            let top = band * BAND;
+            let bottom = top + dout.len() / w - 1;
+            // Nearest inverse depth so far; starting at 1/max_depth also enforces the far limit.
+            let mut best = vec![far; dout.len()];
+            for &pi in bin {
+                match &prims[pi as usize] {
+                    Prim::Flat { edges, w: plane, rect, tri } => {
+                        for v in rect.v0.max(top)..=rect.v1.min(bottom) {
+                            let vf = v as f64;
+                            let rows = edges.map(|e| e.b * vf + e.c);
+                            let wrow = plane[1] * vf + plane[2];
+                            let o = (v - top) * w;
+                            for u in rect.u0..=rect.u1 {
+                                let uf = u as f64;
+                                if edges[0].inside(uf, rows[0])
+                                    && edges[1].inside(uf, rows[1])
+                                    && edges[2].inside(uf, rows[2])
+                                {
+                                    let iw = plane[0] * uf + wrow;
+                                    if iw > best[o + u] {
+                                        best[o + u] = iw;
+                                        tout[o + u] = *tri;
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    Prim::Near { q, rect, tri } => {
+                        for v in rect.v0.max(top)..=rect.v1.min(bottom) {
+                            let o = (v - top) * w;
+                            for u in rect.u0..=rect.u1 {
+                                let dir = [(u as f64 - view.cx) / view.fx, (v as f64 - view.cy) / view.fy, 1.0];
+                                let Some(z) = ray_triangle(&[0.0; 3], &dir, q) else { continue };
+                                if z >= MIN_DEPTH && 1.0 / z > best[o + u] {
+                                    best[o + u] = 1.0 / z;
+                                    tout[o + u] = *tri;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            for (i, b) in best.iter().enumerate() {
+                if tout[i] != NO_HIT {
+                    dout[i] = (1.0 / b) as f32;
+                }
+            }
+        },
+    );
+    Raster { depth, triangle }
+}
+
+/// Unnormalised normal (b − a) × (c − a) of triangle `q`.
+pub(crate) fn triangle_normal(q: &[[f64; 3]; 3]) -> [f64; 3] {
+    cross(&sub(&q[1], &q[0]), &sub(&q[2], &q[0]))
+}
