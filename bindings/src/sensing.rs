@@ -2,12 +2,16 @@
 
 use std::path::PathBuf;
 
-use numpy::{IntoPyArray, PyArray3};
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use r2s2r_env::bench::{SensingBenchParams, bench_sensing as run_bench};
+use r2s2r_env::math::Point3;
 use r2s2r_env::sensing::{
-    CameraRig, GammaParams, KinectParams, NoiseModel, Observation, ObserveParams, observe_scene, scene_picture,
-    write_png,
+    Camera, CameraRig, GammaParams, KinectParams, NoiseModel, ObjectCloudParams, Observation, ObserveParams,
+    PointCloud, Tsdf, TsdfParams, estimate_normals as normals, observe_scene, remove_radius_outliers,
+    remove_statistical_outliers, scene_picture, write_png,
 };
 
 use crate::detach::run;
@@ -142,8 +146,281 @@ pub fn show_scene(py: Python<'_>, scene: PathBuf, out: PathBuf, width: usize, he
     })
 }
 
+fn shape_err(e: numpy::ndarray::ShapeError) -> Error {
+    Error::Argument(format!("array shape: {e}"))
+}
+
+/// Depth (K, H, W), optional masks (K, H, W), intrinsics (K, 3, 3) and extrinsics (K, 4, 4),
+/// checked against each other, as an observation (the arrays are copied once).
+fn observation_of(
+    depth: &PyReadonlyArray3<f32>,
+    masks: Option<&PyReadonlyArray3<u16>>,
+    intrinsics: &PyReadonlyArray3<f64>,
+    extrinsics: &PyReadonlyArray3<f64>,
+) -> Result<Observation, Error> {
+    let (d, i, e) = (depth.as_array(), intrinsics.as_array(), extrinsics.as_array());
+    let &[k, h, w] = d.shape() else { unreachable!("a 3-d array") };
+    if i.shape() != [k, 3, 3] {
+        return Err(Error::Argument(format!("intrinsics: shape {:?}, expected ({k}, 3, 3)", i.shape())));
+    }
+    if e.shape() != [k, 4, 4] {
+        return Err(Error::Argument(format!("extrinsics: shape {:?}, expected ({k}, 4, 4)", e.shape())));
+    }
+    let mut obs = Observation { cameras: Vec::new(), depth: Vec::new(), masks: Vec::new() };
+    for v in 0..k {
+        let kk: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| i[[v, r, c]]));
+        let t: [[f64; 4]; 4] = std::array::from_fn(|r| std::array::from_fn(|c| e[[v, r, c]]));
+        obs.cameras.push(Camera::from_matrices(w, h, &kk, &t, v)?);
+        obs.depth.push(d.index_axis(numpy::ndarray::Axis(0), v).iter().copied().collect());
+    }
+    match masks {
+        Some(m) => {
+            let m = m.as_array();
+            if m.shape() != d.shape() {
+                return Err(Error::Argument(format!("masks: shape {:?}, expected {:?}", m.shape(), d.shape())));
+            }
+            obs.masks = (0..k).map(|v| m.index_axis(numpy::ndarray::Axis(0), v).iter().copied().collect()).collect();
+        }
+        None => obs.masks = vec![Vec::new(); k],
+    }
+    Ok(obs)
+}
+
+fn points_of(points: &PyReadonlyArray2<f64>) -> Result<Vec<Point3>, Error> {
+    let p = points.as_array();
+    if p.ncols() != 3 {
+        return Err(Error::Argument(format!("points: shape {:?}, expected (N, 3)", p.shape())));
+    }
+    Ok(p.rows().into_iter().map(|r| Point3::new(r[0], r[1], r[2])).collect())
+}
+
+fn xyz<'py>(py: Python<'py>, points: impl IntoIterator<Item = [f64; 3]>) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = points.into_iter().flatten().collect();
+    let n = flat.len() / 3;
+    Array2::from_shape_vec((n, 3), flat).expect("n × 3").into_pyarray(py)
+}
+
+fn cloud_dict<'py>(py: Python<'py>, cloud: PointCloud) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("points", xyz(py, cloud.points.iter().map(|p| [p.x, p.y, p.z])))?;
+    d.set_item("normals", xyz(py, cloud.normals.iter().map(|n| [n.x, n.y, n.z])))?;
+    Ok(d)
+}
+
+/// Fuses posed depth views into a TSDF (Open3D/VGN semantics) and extracts its surface.
+///
+/// Args:
+///     depth: float32 (K, H, W) z-depth, m (0 or NaN = no measurement).
+///     intrinsics: float64 (K, 3, 3); extrinsics: float64 (K, 4, 4) camera to world, OpenCV axes.
+///     origin: minimum corner of the cube, m (3 floats).
+///     size: edge of the cube, m; resolution: voxels per edge.
+///     truncation_voxels: truncation distance in voxels; depth_trunc: ignore depth beyond, m.
+///
+/// Returns:
+///     dict: tsdf, weight, vgn_grid float32 (R, R, R) in [x][y][z] order; origin float64 (3,);
+///     voxel_size float; surface_points, surface_normals float64 (N, 3).
+#[pyfunction]
+#[pyo3(signature = (depth, intrinsics, extrinsics, origin, size, resolution, truncation_voxels, depth_trunc))]
+#[allow(clippy::too_many_arguments)]
+pub fn tsdf_fuse<'py>(
+    py: Python<'py>,
+    depth: PyReadonlyArray3<'py, f32>,
+    intrinsics: PyReadonlyArray3<'py, f64>,
+    extrinsics: PyReadonlyArray3<'py, f64>,
+    origin: [f64; 3],
+    size: f64,
+    resolution: usize,
+    truncation_voxels: f64,
+    depth_trunc: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let obs = observation_of(&depth, None, &intrinsics, &extrinsics)?;
+    let params = TsdfParams { origin, size, resolution, truncation_voxels, depth_trunc };
+    let (tsdf, surface, grid) = run(py, move || {
+        let t = obs.tsdf(&params)?;
+        let surface = t.surface_points();
+        let grid = t.vgn_grid();
+        Ok((t, surface, grid))
+    })?;
+    let r = tsdf.params.resolution;
+    let d = PyDict::new(py);
+    let voxel = tsdf.voxel_size();
+    d.set_item("tsdf", Array3::from_shape_vec((r, r, r), tsdf.tsdf).map_err(shape_err)?.into_pyarray(py))?;
+    d.set_item("weight", Array3::from_shape_vec((r, r, r), tsdf.weight).map_err(shape_err)?.into_pyarray(py))?;
+    d.set_item("vgn_grid", Array3::from_shape_vec((r, r, r), grid).map_err(shape_err)?.into_pyarray(py))?;
+    d.set_item("origin", Array1::from_vec(tsdf.params.origin.to_vec()).into_pyarray(py))?;
+    d.set_item("voxel_size", voxel)?;
+    let surf = cloud_dict(py, surface)?;
+    d.set_item("surface_points", surf.get_item("points")?)?;
+    d.set_item("surface_normals", surf.get_item("normals")?)?;
+    Ok(d)
+}
+
+/// All views back-projected into one world cloud, view by view, row-major.
+///
+/// Args:
+///     depth, intrinsics, extrinsics: as `tsdf_fuse`; masks: uint16 (K, H, W) or None.
+///
+/// Returns:
+///     tuple: points float64 (N, 3), ids uint16 (N,) (the mask id of each point, 0 without masks).
+#[pyfunction]
+#[pyo3(signature = (depth, intrinsics, extrinsics, masks=None))]
+pub fn fused_cloud<'py>(
+    py: Python<'py>,
+    depth: PyReadonlyArray3<'py, f32>,
+    intrinsics: PyReadonlyArray3<'py, f64>,
+    extrinsics: PyReadonlyArray3<'py, f64>,
+    masks: Option<PyReadonlyArray3<'py, u16>>,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<u16>>)> {
+    let obs = observation_of(&depth, masks.as_ref(), &intrinsics, &extrinsics)?;
+    let (pts, ids) = run(py, move || Ok(obs.fused_cloud()?))?;
+    Ok((xyz(py, pts.iter().map(|p| [p.x, p.y, p.z])), Array1::from_vec(ids).into_pyarray(py)))
+}
+
+/// One fused, filtered world cloud per object: entry i holds the points of mask id i + 1.
+///
+/// Args:
+///     depth, masks, intrinsics, extrinsics: as `fused_cloud` (masks required).
+///     objects: number of objects (ids 1..=objects).
+///     voxel: down-sampling voxel before filtering, m (0 = none).
+///     nb_neighbors, std_ratio: statistical outlier removal (nb_neighbors 0 = none).
+///
+/// Returns:
+///     list[numpy.ndarray]: float64 (N_i, 3) per object; empty for objects no view saw.
+#[pyfunction]
+#[pyo3(signature = (depth, masks, intrinsics, extrinsics, objects, voxel=0.0, nb_neighbors=20, std_ratio=2.0))]
+#[allow(clippy::too_many_arguments)]
+pub fn object_clouds<'py>(
+    py: Python<'py>,
+    depth: PyReadonlyArray3<'py, f32>,
+    masks: PyReadonlyArray3<'py, u16>,
+    intrinsics: PyReadonlyArray3<'py, f64>,
+    extrinsics: PyReadonlyArray3<'py, f64>,
+    objects: usize,
+    voxel: f64,
+    nb_neighbors: usize,
+    std_ratio: f64,
+) -> PyResult<Vec<Bound<'py, PyArray2<f64>>>> {
+    let obs = observation_of(&depth, Some(&masks), &intrinsics, &extrinsics)?;
+    let params = ObjectCloudParams { voxel, nb_neighbors, std_ratio };
+    if !(voxel.is_finite() && voxel >= 0.0) {
+        return Err(Error::Argument(format!("voxel: value {voxel} must be finite and >= 0")).into());
+    }
+    let clouds = run(py, move || Ok(obs.object_clouds(objects, &params)?))?;
+    Ok(clouds.into_iter().map(|c| xyz(py, c.points.iter().map(|p| [p.x, p.y, p.z]))).collect())
+}
+
+/// Open3D's `voxel_down_sample`: the mean of the points (and normals) in each occupied voxel.
+///
+/// Args:
+///     points: float64 (N, 3); voxel: edge, m (> 0); normals: float64 (N, 3) or None.
+///
+/// Returns:
+///     dict: points (M, 3) and normals (M, 3) (empty (0, 3) without input normals).
+#[pyfunction]
+#[pyo3(signature = (points, voxel, normals=None))]
+pub fn voxel_down_sample<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    voxel: f64,
+    normals: Option<PyReadonlyArray2<'py, f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut cloud = PointCloud::from_points(points_of(&points)?);
+    if let Some(n) = normals {
+        let n = points_of(&n)?;
+        if n.len() != cloud.len() {
+            return Err(Error::Argument(format!("normals: {} rows, expected {}", n.len(), cloud.len())).into());
+        }
+        cloud.normals = n.into_iter().map(|p| p.coords).collect();
+    }
+    let out = run(py, move || Ok(cloud.voxel_down_sample(voxel)?))?;
+    cloud_dict(py, out)
+}
+
+/// Normals by PCA of each point's `k` nearest neighbours, optionally facing `viewpoint`.
+///
+/// Args:
+///     points: float64 (N, 3); k: neighbours (self included, >= 3); viewpoint: 3 floats or None.
+///
+/// Returns:
+///     numpy.ndarray: float64 (N, 3) unit normals.
+#[pyfunction]
+#[pyo3(signature = (points, k=30, viewpoint=None))]
+pub fn estimate_normals<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    k: usize,
+    viewpoint: Option<[f64; 3]>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    if k < 3 {
+        return Err(Error::Argument(format!("k: value {k} must be >= 3")).into());
+    }
+    let pts = points_of(&points)?;
+    let n = run(py, move || Ok(normals(&pts, k, viewpoint.map(Point3::from))))?;
+    Ok(xyz(py, n.iter().map(|v| [v.x, v.y, v.z])))
+}
+
+/// Open3D's statistical outlier removal; returns the indices kept (int64, ascending).
+#[pyfunction]
+#[pyo3(signature = (points, nb_neighbors=20, std_ratio=2.0))]
+pub fn statistical_outliers<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    nb_neighbors: usize,
+    std_ratio: f64,
+) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    let pts = points_of(&points)?;
+    let kept = run(py, move || Ok(remove_statistical_outliers(&pts, nb_neighbors, std_ratio)?))?;
+    Ok(Array1::from_iter(kept.into_iter().map(|i| i as i64)).into_pyarray(py))
+}
+
+/// Open3D's radius outlier removal (more than `nb_points` within `radius`, self included);
+/// returns the indices kept (int64, ascending).
+#[pyfunction]
+#[pyo3(signature = (points, nb_points, radius))]
+pub fn radius_outliers<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    nb_points: usize,
+    radius: f64,
+) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    let pts = points_of(&points)?;
+    let kept = run(py, move || Ok(remove_radius_outliers(&pts, nb_points, radius)?))?;
+    Ok(Array1::from_iter(kept.into_iter().map(|i| i as i64)).into_pyarray(py))
+}
+
+/// The shared sensing peer harness's tasks on its input folder; one JSON line per task.
+///
+/// Args:
+///     input: the folder (scene.json, cameras.json, PLY meshes, depth.npy, pointcloud.npy).
+///     reps, warmup: timed and untimed repetitions; threads: rayon threads.
+///     tasks: names to run (empty = all); save_depth, save_seg: `.npy` outputs of depth_seg.
+#[pyfunction]
+#[pyo3(signature = (input, reps=20, warmup=3, threads=1, tasks=Vec::new(), save_depth=None, save_seg=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn bench_sensing(
+    py: Python<'_>,
+    input: PathBuf,
+    reps: usize,
+    warmup: usize,
+    threads: usize,
+    tasks: Vec<String>,
+    save_depth: Option<PathBuf>,
+    save_seg: Option<PathBuf>,
+) -> PyResult<Vec<String>> {
+    let params = SensingBenchParams { input, reps, warmup, threads, tasks, save_depth, save_seg };
+    run(py, move || Ok(run_bench(&params)?))
+}
+
 /// Adds the functions to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(tsdf_fuse, m)?)?;
+    m.add_function(wrap_pyfunction!(fused_cloud, m)?)?;
+    m.add_function(wrap_pyfunction!(object_clouds, m)?)?;
+    m.add_function(wrap_pyfunction!(voxel_down_sample, m)?)?;
+    m.add_function(wrap_pyfunction!(estimate_normals, m)?)?;
+    m.add_function(wrap_pyfunction!(statistical_outliers, m)?)?;
+    m.add_function(wrap_pyfunction!(radius_outliers, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_sensing, m)?)?;
     m.add_function(wrap_pyfunction!(observe, m)?)?;
     m.add_function(wrap_pyfunction!(load_observation, m)?)?;
     m.add_function(wrap_pyfunction!(show_scene, m)?)?;

@@ -66,21 +66,17 @@ fn sensing(c: &mut Criterion) {
     // The TSDF tasks integrate Open3D's reference depth, as the Open3D harness does.
     let depth = read_f32("depth.npy");
     let depths: Vec<Vec<f32>> = depth.chunks_exact(640 * 480).map(<[f32]>::to_vec).collect();
+    let views: Vec<&[f32]> = depths.iter().map(Vec::as_slice).collect();
     for res in [40, 120] {
         let params = TsdfParams { resolution: res, ..Default::default() };
-        let t = {
+        let fuse = || {
             let mut t = Tsdf::new(params.clone()).unwrap();
-            depths.iter().zip(&cams).for_each(|(d, k)| t.integrate(d, k).unwrap());
+            t.integrate_views(&views, &cams).unwrap();
             t
         };
+        let t = fuse();
         eprintln!("tsdf_{res}: observed_voxels {} band_voxels {}", t.observed_voxels(), t.band_voxels());
-        c.bench_function(&format!("tsdf_{res}"), |b| {
-            b.iter(|| {
-                let mut t = Tsdf::new(params.clone()).unwrap();
-                depths.iter().zip(&cams).for_each(|(d, k)| t.integrate(d, k).unwrap());
-                t
-            })
-        });
+        c.bench_function(&format!("tsdf_{res}_6views"), |b| b.iter(fuse));
     }
 
     let xyz = read_f32("pointcloud.npy");

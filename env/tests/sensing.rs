@@ -399,3 +399,206 @@ fn depth_matches_open3d_on_the_bench_scene() {
     assert!(worst < 1e-4, "max |Δz| {worst} m against Open3D");
     assert!(disagree <= 3, "{disagree} pixels disagree on hit/miss");
 }
+
+/// A sphere mesh: an icosahedron subdivided `levels` times, vertices pushed onto the sphere.
+fn icosphere(centre: Point3, r: f64, levels: usize) -> TriMesh {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut v: Vec<Vector3> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .iter()
+    .map(|p| Vector3::new(p[0], p[1], p[2]).normalize())
+    .collect();
+    let mut f: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..levels {
+        let mut mid = std::collections::HashMap::new();
+        let mut split = |a: u32, b: u32, v: &mut Vec<Vector3>| {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                v.push((v[a as usize] + v[b as usize]).normalize());
+                v.len() as u32 - 1
+            })
+        };
+        f = f
+            .iter()
+            .flat_map(|&[a, b, c]| {
+                let (ab, bc, ca) = (split(a, b, &mut v), split(b, c, &mut v), split(c, a, &mut v));
+                [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
+            })
+            .collect();
+    }
+    TriMesh::new(v.iter().map(|d| centre + d * r).collect(), f).unwrap()
+}
+
+/// Closed-form sphere depth against the rendered icosphere (20 480 faces, vertices on the
+/// sphere, faces at most 9 µm inside it): within 0.1 mm wherever the ray meets the sphere at
+/// less than 75° incidence, and the silhouette agrees up to the faceting.
+#[test]
+fn rendered_sphere_depth_matches_closed_form() {
+    let (c, r) = (Point3::new(0.05, -0.02, 0.08), 0.06);
+    let scene = scene_of(vec![(icosphere(c, r, 5), Isometry3::identity())]);
+    let renderer = Renderer::new(&scene).unwrap();
+    let mut cams = ring();
+    cams.push(Camera::look_at(Intrinsics::default(), Point3::new(0.05, -0.02, 0.5), c).unwrap());
+    for (ci, cam) in cams.iter().enumerate() {
+        let view = renderer.render(cam).unwrap();
+        let exact = sphere_depth(cam, &c, r);
+        let (mut checked, mut worst) = (0, 0f64);
+        for v in 0..view.height {
+            for u in 0..view.width {
+                let i = v * view.width + u;
+                if exact[i] == 0.0 {
+                    continue;
+                }
+                let d = (cam.extrinsics.rotation * cam.intrinsics.pixel_ray(u as f64, v as f64)).normalize();
+                let hit = cam.back_project(u as f64, v as f64, exact[i] as f64);
+                let cos = ((hit - c) / r).dot(&-d);
+                if cos < 0.26 {
+                    continue;
+                }
+                assert_eq!(view.mask[i], 1, "camera {ci} pixel ({u},{v}) should see the sphere");
+                let err = (view.depth[i] as f64 - exact[i] as f64).abs();
+                worst = worst.max(err);
+                checked += 1;
+            }
+        }
+        assert!(worst < 1e-4, "camera {ci}: worst |Δz| {worst} m over {checked} pixels");
+        assert!(checked > 5000, "camera {ci}: only {checked} sphere pixels");
+    }
+}
+
+/// A plane of 2 × 80 × 60 triangles whose edges project exactly through pixel centres: every
+/// pixel inside it is covered (no cracks along shared edges) and sees the plane's depth.
+#[test]
+fn shared_edges_through_pixel_centres_leave_no_cracks() {
+    let k = Intrinsics::default();
+    let h = 0.58; // 1 mm on the table is 1 pixel
+    let cam = Camera::look_at(k, Point3::new(0.0, 0.0, h), Point3::origin()).unwrap();
+    let (n_u, n_v, step) = (80, 60, 8usize);
+    // Grid corner (i, j) projects to pixel (8i, 8j), so the grid lines and the diagonals all
+    // pass through pixel centres.
+    let mut verts = Vec::new();
+    for j in 0..=n_v {
+        for i in 0..=n_u {
+            verts.push(cam.back_project((i * step) as f64, (j * step) as f64, h));
+        }
+    }
+    let at = |i: usize, j: usize| (j * (n_u + 1) + i) as u32;
+    let mut tris = Vec::new();
+    for j in 0..n_v {
+        for i in 0..n_u {
+            tris.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            tris.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    let plane = TriMesh::new(verts, tris).unwrap();
+    let renderer = Renderer::from_meshes(vec![(plane, 1)]).unwrap();
+    let view = renderer.render(&cam).unwrap();
+    // Pixels on the plane's outer border (row 0, column 0) may fall either side of it.
+    let holes: Vec<usize> =
+        (0..view.depth.len()).filter(|&i| i % 640 > 0 && i / 640 > 0 && view.mask[i] != 1).collect();
+    assert!(holes.is_empty(), "{} uncovered pixels, first at {:?}", holes.len(), holes.first().map(|i| (i % 640, i / 640)));
+    let worst = view.depth.iter().filter(|&&z| z > 0.0).map(|&z| (z as f64 - h).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-6, "plane depth off by {worst}");
+}
+
+/// A camera 5 cm above the table looking along it: table triangles reach behind the camera,
+/// and their pixels must still get the plane's closed-form depth.
+#[test]
+fn triangles_behind_the_camera_are_clipped_exactly() {
+    let scene = scene_of(vec![]);
+    let cam = Camera::look_at(Intrinsics::default(), Point3::new(0.0, 0.0, 0.05), Point3::new(0.3, 0.05, 0.0)).unwrap();
+    let view = Renderer::new(&scene).unwrap().render(&cam).unwrap();
+    let o = cam.position();
+    let (mut seen, half) = (0, scene.table.half_extents[0]);
+    for v in 0..480 {
+        for u in 0..640 {
+            let i = v * 640 + u;
+            let d = cam.extrinsics.rotation * cam.intrinsics.pixel_ray(u as f64, v as f64);
+            if d.z >= 0.0 {
+                continue;
+            }
+            let t = o.z / -d.z;
+            let (x, y) = (o.x + t * d.x, o.y + t * d.y);
+            if x.abs() > half - 1e-3 || y.abs() > half - 1e-3 {
+                continue;
+            }
+            assert_eq!(view.mask[i], TABLE_ID, "pixel ({u},{v}) should see the table at ({x:.3},{y:.3})");
+            assert!((view.depth[i] as f64 - t).abs() < 1e-4 * t.max(1.0), "pixel ({u},{v}): {} vs {t}", view.depth[i]);
+            seen += 1;
+        }
+    }
+    assert!(seen > 100_000, "{seen} table pixels");
+}
+
+#[test]
+fn rendering_does_not_depend_on_the_thread_count() {
+    let scene = test_scene();
+    let renderer = Renderer::new(&scene).unwrap();
+    let in_pool = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| ring().iter().map(|c| renderer.render(c).unwrap()).collect::<Vec<_>>())
+    };
+    assert_eq!(in_pool(1), in_pool(3));
+}
+
+#[test]
+fn fusing_views_at_once_equals_fusing_them_in_turn() {
+    let obs = observe_scene(&test_scene(), &ObserveParams::default()).unwrap();
+    let params = TsdfParams::centred(Point3::new(0.0, 0.0, 0.05), 0.32, 48);
+    let mut one_by_one = Tsdf::new(params.clone()).unwrap();
+    for (d, c) in obs.depth.iter().zip(&obs.cameras) {
+        one_by_one.integrate(d, c).unwrap();
+    }
+    assert_eq!(obs.tsdf(&params).unwrap(), one_by_one);
+    assert!(one_by_one.observed_voxels() > 10_000);
+    let short = vec![0f32; 10];
+    let e = Tsdf::new(params).unwrap().integrate_views(&[&short], &obs.cameras[..1]).unwrap_err();
+    assert!(e.to_string().contains("depth image 0"), "{e}");
+}
+
+#[test]
+fn cameras_from_matrices_must_be_rigid() {
+    let cam = ring()[2];
+    let (k, t) = (cam.intrinsics.matrix(), cam.extrinsic_matrix());
+    let back = Camera::from_matrices(640, 480, &k, &t, 0).unwrap();
+    assert!((back.extrinsics.to_homogeneous() - cam.extrinsics.to_homogeneous()).abs().max() < 1e-12);
+    let mut scaled = t;
+    scaled[0][0] *= 2.0;
+    let e = Camera::from_matrices(640, 480, &k, &scaled, 4).unwrap_err();
+    assert!(matches!(e, SensingError::Extrinsics { camera: 4, .. }), "{e}");
+    let mut bad_k = k;
+    bad_k[1][1] = 0.0;
+    assert!(Camera::from_matrices(640, 480, &bad_k, &t, 0).unwrap_err().to_string().contains("fy = 0"));
+}

@@ -122,6 +122,36 @@ impl Camera {
         Ok(Camera { intrinsics, extrinsics })
     }
 
+    /// A camera from its 3 × 3 intrinsic matrix K and 4 × 4 camera-to-world matrix (both
+    /// row-major, OpenCV axes), for an image of `width × height`. `index` names the camera in
+    /// errors; the rotation block must be orthonormal with determinant 1 (within 1e-6).
+    pub fn from_matrices(
+        width: usize,
+        height: usize,
+        k: &[[Real; 3]; 3],
+        pose: &[[Real; 4]; 4],
+        index: usize,
+    ) -> Result<Camera, SensingError> {
+        let intrinsics = Intrinsics { width, height, fx: k[0][0], fy: k[1][1], cx: k[0][2], cy: k[1][2] };
+        intrinsics.validate()?;
+        let m = nalgebra::Matrix4::from_fn(|r, c| pose[r][c]);
+        let r = m.fixed_view::<3, 3>(0, 0).into_owned();
+        let ortho = (r.transpose() * r - nalgebra::Matrix3::identity()).abs().max();
+        let rigid = m.iter().all(|v| v.is_finite())
+            && ortho < 1e-6
+            && (r.determinant() - 1.0).abs() < 1e-6
+            && (m.fixed_view::<1, 4>(3, 0) - nalgebra::RowVector4::new(0.0, 0.0, 0.0, 1.0)).abs().max() < 1e-9;
+        if !rigid {
+            return Err(SensingError::Extrinsics { camera: index, value: format!("{m}") });
+        }
+        let rot = nalgebra::Rotation3::from_matrix(&r);
+        let extrinsics = Isometry3::from_parts(
+            nalgebra::Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
+            nalgebra::UnitQuaternion::from_rotation_matrix(&rot),
+        );
+        Ok(Camera { intrinsics, extrinsics })
+    }
+
     /// The camera centre in the world frame.
     pub fn position(&self) -> Point3 {
         self.extrinsics.translation.vector.into()

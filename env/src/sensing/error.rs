@@ -72,6 +72,14 @@ pub enum SensingError {
         /// What is wrong.
         reason: String,
     },
+    /// An input file is readable but its content is wrong (a missing field, a bad value).
+    #[error("{path}: {reason}")]
+    BadFile {
+        /// The file.
+        path: String,
+        /// What is wrong, naming the field and the value.
+        reason: String,
+    },
     /// Reading or writing a file failed.
     #[error("{path}: {source}")]
     Io {

@@ -39,6 +39,7 @@ impl NpyArray {
     typed_array!(from_f32, to_f32, f32, "<f4");
     typed_array!(from_f64, to_f64, f64, "<f8");
     typed_array!(from_u16, to_u16, u16, "<u2");
+    typed_array!(from_i16, to_i16, i16, "<i2");
     typed_array!(from_i64, to_i64, i64, "<i8");
 
     /// The `.npy` file bytes (format 1.0, header padded to 64 bytes like numpy's).

@@ -10,7 +10,7 @@ use super::{
     Camera, CameraRig, Intrinsics, NoiseModel, PointCloud, Renderer, SensingError, Tsdf, TsdfParams, apply_noise,
     fuse_views, remove_statistical_outliers, split_by_instance, view_seed,
 };
-use crate::math::{Isometry3, Point3};
+use crate::math::Point3;
 use crate::scene::Scene;
 
 /// Version of the observation `.npz` layout, stored as its `format_version` entry.
@@ -147,9 +147,8 @@ impl Observation {
     /// Fuses every view into a TSDF volume.
     pub fn tsdf(&self, params: &TsdfParams) -> Result<Tsdf, SensingError> {
         let mut tsdf = Tsdf::new(params.clone())?;
-        for (d, c) in self.depth.iter().zip(&self.cameras) {
-            tsdf.integrate(d, c)?;
-        }
+        let depths: Vec<&[f32]> = self.depth.iter().map(Vec::as_slice).collect();
+        tsdf.integrate_views(&depths, &self.cameras)?;
         Ok(tsdf)
     }
 
@@ -226,15 +225,9 @@ impl Observation {
         let n = h * w;
         let mut obs = Observation { cameras: Vec::new(), depth: Vec::new(), masks: Vec::new() };
         for i in 0..k {
-            let kk = &iv[9 * i..9 * i + 9];
-            let intrinsics = Intrinsics { width: w, height: h, fx: kk[0], fy: kk[4], cx: kk[2], cy: kk[5] };
-            let m = nalgebra::Matrix4::from_row_slice(&ev[16 * i..16 * i + 16]);
-            let rot = nalgebra::Rotation3::from_matrix(&m.fixed_view::<3, 3>(0, 0).into_owned());
-            let extrinsics = Isometry3::from_parts(
-                nalgebra::Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
-                nalgebra::UnitQuaternion::from_rotation_matrix(&rot),
-            );
-            obs.cameras.push(Camera { intrinsics, extrinsics });
+            let k: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| iv[9 * i + 3 * r + c]));
+            let t: [[f64; 4]; 4] = std::array::from_fn(|r| std::array::from_fn(|c| ev[16 * i + 4 * r + c]));
+            obs.cameras.push(Camera::from_matrices(w, h, &k, &t, i).map_err(|e| err(e.to_string()))?);
             obs.depth.push(dv[i * n..(i + 1) * n].to_vec());
             obs.masks.push(mv[i * n..(i + 1) * n].to_vec());
         }

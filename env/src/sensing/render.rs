@@ -2,6 +2,7 @@
 //! rasterization (see `raster`: the same answers as casting each pixel's ray, in rows of bands
 //! in parallel with rayon). Headless: no GL, no display.
 
+use std::borrow::Borrow;
 use std::ops::Range;
 
 use super::raster::{self, NO_HIT, rasterize, ray_triangle};
@@ -65,15 +66,17 @@ impl Renderer {
 
     /// Indexes world-frame meshes, each with the mask id it renders as. A mesh with a
     /// non-finite vertex or an index past its vertices is refused, naming it.
-    pub fn from_meshes(meshes: Vec<(TriMesh, u16)>) -> Result<Renderer, SensingError> {
-        let total: usize = meshes.iter().map(|(m, _)| m.triangles.len()).sum();
+    pub fn from_meshes<M: Borrow<TriMesh>>(meshes: impl IntoIterator<Item = (M, u16)>) -> Result<Renderer, SensingError> {
+        let meshes: Vec<(M, u16)> = meshes.into_iter().collect();
+        let total: usize = meshes.iter().map(|(m, _)| m.borrow().triangles.len()).sum();
         let mut r = Renderer {
             vertices: Vec::new(),
             triangles: Vec::with_capacity(total),
             ids: Vec::with_capacity(total),
             meshes: Vec::with_capacity(meshes.len()),
         };
-        for (k, (m, id)) in meshes.into_iter().enumerate() {
+        for (k, (m, id)) in meshes.iter().enumerate() {
+            let (m, id) = (m.borrow(), *id);
             if m.vertices.iter().any(|p| !p.coords.iter().all(|c| c.is_finite())) {
                 return Err(SensingError::parameter("mesh", k, "has a non-finite vertex"));
             }
@@ -89,7 +92,7 @@ impl Renderer {
             r.triangles.extend(m.triangles.iter().map(|t| t.map(|i| i + base)));
             r.ids.extend(std::iter::repeat_n(id, m.triangles.len()));
             r.meshes.push((start..r.triangles.len(), id));
-            r.vertices.extend(m.vertices);
+            r.vertices.extend_from_slice(&m.vertices);
         }
         Ok(r)
     }

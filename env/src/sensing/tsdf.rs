@@ -117,51 +117,70 @@ impl Tsdf {
     /// Voxel centres project to the nearest pixel, and the signed distance is measured along the
     /// pixel's ray, both as in Open3D (single precision too).
     pub fn integrate(&mut self, depth: &[f32], camera: &Camera) -> Result<(), SensingError> {
-        camera.validate(0)?;
-        let k = camera.intrinsics;
-        if depth.len() != k.pixels() {
-            return Err(SensingError::Shape { what: "depth image".into(), expected: k.pixels(), got: depth.len() });
+        self.integrate_views(&[depth], std::slice::from_ref(camera))
+    }
+
+    /// Fuses several views in one pass over the voxels: the same values as calling
+    /// [`Self::integrate`] on each view in order, since every voxel still takes the views in
+    /// that order. Slabs of constant x run in parallel.
+    pub fn integrate_views(&mut self, depths: &[&[f32]], cameras: &[Camera]) -> Result<(), SensingError> {
+        if depths.len() != cameras.len() {
+            return Err(SensingError::Shape { what: "depth views".into(), expected: cameras.len(), got: depths.len() });
         }
         let res = self.params.resolution;
         let voxel = self.voxel_size() as f32;
+        let o = self.params.origin.map(|v| v as f32);
+        let mut views = Vec::with_capacity(cameras.len());
+        for (i, (depth, camera)) in depths.iter().zip(cameras).enumerate() {
+            camera.validate(i)?;
+            let k = camera.intrinsics;
+            if depth.len() != k.pixels() {
+                return Err(SensingError::Shape {
+                    what: format!("depth image {i}"),
+                    expected: k.pixels(),
+                    got: depth.len(),
+                });
+            }
+            views.push(ViewProjection::new(depth, camera));
+        }
         let trunc = (self.params.truncation_voxels * self.voxel_size()) as f32;
         let depth_trunc = self.params.depth_trunc as f32;
-        let o = self.params.origin.map(|v| v as f32);
-        let m = camera.extrinsics.inverse().to_homogeneous().cast::<f32>();
-        let (fx, fy, cx, cy) = (k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32);
-        let w = k.width;
-        let (safe_w, safe_h) = (w as f32 - 1e-4, k.height as f32 - 1e-4);
         self.tsdf.par_chunks_mut(res * res).zip(self.weight.par_chunks_mut(res * res)).enumerate().for_each(
             |(x, (ts, ws))| {
+                let px = 0.5 * voxel + voxel * x as f32 + o[0];
                 for y in 0..res {
-                    for z in 0..res {
-                        let p = nalgebra::Vector4::new(
-                            0.5 * voxel + voxel * x as f32 + o[0],
-                            0.5 * voxel + voxel * y as f32 + o[1],
-                            0.5 * voxel + voxel * z as f32 + o[2],
-                            1.0,
-                        );
-                        let c = m * p;
-                        if c.z <= 0.0 {
-                            continue;
-                        }
-                        let uf = c.x * fx / c.z + cx + 0.5;
-                        let vf = c.y * fy / c.z + cy + 0.5;
-                        if !(uf >= 1e-4 && uf < safe_w && vf >= 1e-4 && vf < safe_h) {
-                            continue;
-                        }
-                        let (u, v) = (uf as usize, vf as usize);
-                        let d = depth[v * w + u];
-                        if !(d > 0.0 && d <= depth_trunc) {
-                            continue;
-                        }
-                        let (ru, rv) = ((u as f32 - cx) / fx, (v as f32 - cy) / fy);
-                        let sdf = (d - c.z) * (1.0 + ru * ru + rv * rv).sqrt();
-                        if sdf > -trunc {
-                            let i = y * res + z;
-                            let t = (sdf / trunc).min(1.0);
-                            ts[i] = (ts[i] * ws[i] + t) / (ws[i] + 1.0);
-                            ws[i] += 1.0;
+                    let py = 0.5 * voxel + voxel * y as f32 + o[1];
+                    let (ts, ws) = (&mut ts[y * res..(y + 1) * res], &mut ws[y * res..(y + 1) * res]);
+                    for view in &views {
+                        // Camera coordinates along the column: c(z) = base + z · step.
+                        let m = &view.m;
+                        let pz = 0.5 * voxel + o[2];
+                        let base: [f32; 3] = std::array::from_fn(|r| m[r][0] * px + m[r][1] * py + m[r][2] * pz + m[r][3]);
+                        let step: [f32; 3] = std::array::from_fn(|r| m[r][2] * voxel);
+                        for z in 0..res {
+                            let zf = z as f32;
+                            let c = [base[0] + zf * step[0], base[1] + zf * step[1], base[2] + zf * step[2]];
+                            if c[2] <= 0.0 {
+                                continue;
+                            }
+                            let inv = 1.0 / c[2];
+                            let uf = c[0] * view.fx * inv + view.cx + 0.5;
+                            let vf = c[1] * view.fy * inv + view.cy + 0.5;
+                            if !(uf >= 1e-4 && uf < view.safe_w && vf >= 1e-4 && vf < view.safe_h) {
+                                continue;
+                            }
+                            let (u, v) = (uf as usize, vf as usize);
+                            let d = view.depth[v * view.width + u];
+                            if !(d > 0.0 && d <= depth_trunc) {
+                                continue;
+                            }
+                            let (ru, rv) = ((u as f32 - view.cx) / view.fx, (v as f32 - view.cy) / view.fy);
+                            let sdf = (d - c[2]) * (1.0 + ru * ru + rv * rv).sqrt();
+                            if sdf > -trunc {
+                                let t = (sdf / trunc).min(1.0);
+                                ts[z] = (ts[z] * ws[z] + t) / (ws[z] + 1.0);
+                                ws[z] += 1.0;
+                            }
                         }
                     }
                 }
@@ -276,5 +295,38 @@ impl Tsdf {
             }
         }
         g.try_normalize(1e-12).unwrap_or_else(Vector3::z)
+    }
+}
+
+/// One view's world-to-pixel mapping in single precision, as Open3D integrates.
+struct ViewProjection<'a> {
+    depth: &'a [f32],
+    /// Top three rows of the world-to-camera matrix.
+    m: [[f32; 4]; 3],
+    fx: f32,
+    fy: f32,
+    cx: f32,
+    cy: f32,
+    width: usize,
+    /// Largest valid rounded-pixel coordinates plus one, less a margin.
+    safe_w: f32,
+    safe_h: f32,
+}
+
+impl<'a> ViewProjection<'a> {
+    fn new(depth: &'a [f32], camera: &Camera) -> Self {
+        let k = camera.intrinsics;
+        let m = camera.extrinsics.inverse().to_homogeneous().cast::<f32>();
+        ViewProjection {
+            depth,
+            m: std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)])),
+            fx: k.fx as f32,
+            fy: k.fy as f32,
+            cx: k.cx as f32,
+            cy: k.cy as f32,
+            width: k.width,
+            safe_w: k.width as f32 - 1e-4,
+            safe_h: k.height as f32 - 1e-4,
+        }
     }
 }
