@@ -10,7 +10,7 @@ use r2s2r_env::bench::{SensingBenchParams, bench_sensing as run_bench};
 use r2s2r_env::math::Point3;
 use r2s2r_env::sensing::{
     Camera, CameraRig, GammaParams, KinectParams, NoiseModel, ObjectCloudParams, Observation, ObserveParams,
-    PointCloud, Tsdf, TsdfParams, estimate_normals as normals, observe_scene, remove_radius_outliers,
+    PointCloud, TsdfParams, estimate_normals as normals, observe_scene, remove_radius_outliers,
     remove_statistical_outliers, scene_picture, write_png,
 };
 

@@ -177,8 +177,16 @@ pub(crate) fn ray_triangle(origin: &[f64; 3], dir: &[f64; 3], q: &[[f64; 3]; 3])
 }
 
 /// Sets up triangle `tri` (corners `ids`) for the view, or `None` if no pixel can see it.
-fn setup(view: &View, cam: &[[f64; 3]], screen: &[[f64; 2]], ids: [u32; 3], tri: u32) -> Option<Prim> {
+/// With `cull`, a triangle whose outward (counter-clockwise) side faces away from the camera is
+/// dropped: the caller knows it cannot be the first surface any ray meets.
+fn setup(view: &View, cam: &[[f64; 3]], screen: &[[f64; 2]], ids: [u32; 3], tri: u32, cull: bool) -> Option<Prim> {
     let q = ids.map(|i| cam[i as usize]);
+    // The triangle's plane n·p = k; the camera centre (the origin) is on its outward side iff k < 0.
+    let n = cross(&sub(&q[1], &q[0]), &sub(&q[2], &q[0]));
+    let k = dot(&n, &q[0]);
+    if cull && k > 0.0 {
+        return None;
+    }
     let zmin = q[0][2].min(q[1][2]).min(q[2][2]);
     let zmax = q[0][2].max(q[1][2]).max(q[2][2]);
     if !(zmax >= MIN_DEPTH) {
@@ -228,9 +236,7 @@ fn setup(view: &View, cam: &[[f64; 3]], screen: &[[f64; 2]], ids: [u32; 3], tri:
         let e = e.flipped(area < 0.0);
         Edge { closed: e.a > 0.0 || (e.a == 0.0 && e.b > 0.0), ..e }
     });
-    // 1/z on the triangle's plane n·p = k along the pixel ray ((u − cx)/fx, (v − cy)/fy, 1).
-    let n = cross(&sub(&q[1], &q[0]), &sub(&q[2], &q[0]));
-    let k = dot(&n, &q[0]);
+    // 1/z on the plane along the pixel ray ((u − cx)/fx, (v − cy)/fy, 1).
     if !(k != 0.0 && k.is_finite()) {
         return None;
     }
@@ -239,9 +245,38 @@ fn setup(view: &View, cam: &[[f64; 3]], screen: &[[f64; 2]], ids: [u32; 3], tri:
     Some(Prim::Flat { edges, w, rect, tri })
 }
 
+/// The columns of `rect` that can pass all three edge tests on a row, widened by a pixel on
+/// each side so that rounding in the division never hides one; the exact tests still decide.
+#[inline]
+fn span(edges: &[Edge; 3], rows: &[f64; 3], rect: &Rect) -> Option<(usize, usize)> {
+    let (mut lo, mut hi) = (rect.u0 as f64, rect.u1 as f64);
+    for (e, r) in edges.iter().zip(rows) {
+        // a·u + r ≥ 0  ⇔  u ≥ −r/a (a > 0) or u ≤ −r/a (a < 0).
+        if e.a > 0.0 {
+            lo = lo.max((-r / e.a).floor() - 1.0);
+        } else if e.a < 0.0 {
+            hi = hi.min((-r / e.a).ceil() + 1.0);
+        } else if *r < 0.0 {
+            return None;
+        }
+    }
+    // Written so that NaN bounds keep the whole rectangle row.
+    if lo > hi {
+        return None;
+    }
+    Some((lo as usize, hi as usize))
+}
+
 /// Rasterizes the triangles (corners index `vertices`, world frame) in `camera`'s view. Only
-/// surfaces with z in [`MIN_DEPTH`], `max_depth`) are seen.
-pub(crate) fn rasterize(vertices: &[Point3], triangles: &[[u32; 3]], camera: &Camera, max_depth: f64) -> Raster {
+/// surfaces with z in [`MIN_DEPTH`], `max_depth`) are seen. `cull(t)` says whether triangle t
+/// may be dropped when it faces away from the camera.
+pub(crate) fn rasterize(
+    vertices: &[Point3],
+    triangles: &[[u32; 3]],
+    camera: &Camera,
+    max_depth: f64,
+    cull: impl Fn(usize) -> bool + Sync,
+) -> Raster {
     let view = View::new(camera);
     let (w, h) = (view.width, view.height);
     let cam: Vec<[f64; 3]> = vertices.par_iter().with_min_len(4096).map(|p| view.to_camera(p)).collect();
@@ -250,7 +285,7 @@ pub(crate) fn rasterize(vertices: &[Point3], triangles: &[[u32; 3]], camera: &Ca
         .par_iter()
         .with_min_len(2048)
         .enumerate()
-        .filter_map(|(t, ids)| setup(&view, &cam, &screen, *ids, t as u32))
+        .filter_map(|(t, ids)| setup(&view, &cam, &screen, *ids, t as u32, cull(t)))
         .collect();
     let bands = h.div_ceil(BAND);
     let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
@@ -277,7 +312,8 @@ pub(crate) fn rasterize(vertices: &[Point3], triangles: &[[u32; 3]], camera: &Ca
                             let rows = edges.map(|e| e.b * vf + e.c);
                             let wrow = plane[1] * vf + plane[2];
                             let o = (v - top) * w;
-                            for u in rect.u0..=rect.u1 {
+                            let Some((u0, u1)) = span(edges, &rows, rect) else { continue };
+                            for u in u0..=u1 {
                                 let uf = u as f64;
                                 if edges[0].inside(uf, rows[0])
                                     && edges[1].inside(uf, rows[1])

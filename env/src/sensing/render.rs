@@ -5,6 +5,8 @@
 use std::borrow::Borrow;
 use std::ops::Range;
 
+use rayon::prelude::*;
+
 use super::raster::{self, NO_HIT, rasterize, ray_triangle};
 use super::{Camera, RgbImage, SensingError};
 use crate::math::{Point3, Real, Vector3};
@@ -45,6 +47,25 @@ pub struct Renderer {
     ids: Vec<u16>,
     /// The triangles of each input mesh, with its id.
     meshes: Vec<(Range<usize>, u16)>,
+    /// Per mesh: its bounding box when it is closed and consistently wound (a union of solids),
+    /// else `None`. From outside that box no ray can meet a back face first, so those are culled.
+    solids: Vec<Option<(Point3, Point3)>>,
+}
+
+/// Every directed edge has exactly one reverse twin: a closed surface with consistent winding.
+fn is_closed(triangles: &[[u32; 3]]) -> bool {
+    let mut edges: Vec<u64> = triangles
+        .iter()
+        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+        .map(|(a, b)| ((a as u64) << 32) | b as u64)
+        .collect();
+    edges.sort_unstable();
+    !edges.is_empty()
+        && edges.windows(2).all(|w| w[0] != w[1])
+        && edges.iter().all(|&e| {
+            let (a, b) = (e >> 32, e & 0xffff_ffff);
+            a != b && edges.binary_search(&((b << 32) | a)).is_ok()
+        })
 }
 
 impl Renderer {
@@ -66,7 +87,7 @@ impl Renderer {
 
     /// Indexes world-frame meshes, each with the mask id it renders as. A mesh with a
     /// non-finite vertex or an index past its vertices is refused, naming it.
-    pub fn from_meshes<M: Borrow<TriMesh>>(meshes: impl IntoIterator<Item = (M, u16)>) -> Result<Renderer, SensingError> {
+    pub fn from_meshes<M: Borrow<TriMesh> + Sync>(meshes: impl IntoIterator<Item = (M, u16)>) -> Result<Renderer, SensingError> {
         let meshes: Vec<(M, u16)> = meshes.into_iter().collect();
         let total: usize = meshes.iter().map(|(m, _)| m.borrow().triangles.len()).sum();
         let mut r = Renderer {
@@ -74,6 +95,7 @@ impl Renderer {
             triangles: Vec::with_capacity(total),
             ids: Vec::with_capacity(total),
             meshes: Vec::with_capacity(meshes.len()),
+            solids: Vec::new(),
         };
         for (k, (m, id)) in meshes.iter().enumerate() {
             let (m, id) = (m.borrow(), *id);
@@ -94,6 +116,13 @@ impl Renderer {
             r.meshes.push((start..r.triangles.len(), id));
             r.vertices.extend_from_slice(&m.vertices);
         }
+        r.solids = meshes
+            .par_iter()
+            .map(|(m, _)| {
+                let m = m.borrow();
+                is_closed(&m.triangles).then(|| m.aabb())
+            })
+            .collect();
         Ok(r)
     }
 
@@ -102,11 +131,23 @@ impl Renderer {
         self.triangles.len()
     }
 
+    /// Per pixel the first surface's depth and triangle, culling the back faces of solids the
+    /// camera is outside of.
+    fn rasterize(&self, camera: &Camera) -> raster::Raster {
+        let eye = camera.position();
+        let mut cull = vec![false; self.triangles.len()];
+        for ((range, _), solid) in self.meshes.iter().zip(&self.solids) {
+            let outside = solid.is_some_and(|(lo, hi)| (0..3).any(|a| eye[a] < lo[a] || eye[a] > hi[a]));
+            cull[range.clone()].fill(outside);
+        }
+        rasterize(&self.vertices, &self.triangles, camera, MAX_DEPTH as f64, |t| cull[t])
+    }
+
     /// Renders z-depth and the instance mask. Any valid camera gets a well-defined image: one
     /// looking away from everything renders all zeros.
     pub fn render(&self, camera: &Camera) -> Result<DepthView, SensingError> {
         camera.validate(0)?;
-        let r = rasterize(&self.vertices, &self.triangles, camera, MAX_DEPTH as f64);
+        let r = self.rasterize(camera);
         let mask = r.triangle.iter().map(|&t| if t == NO_HIT { BACKGROUND_ID } else { self.ids[t as usize] }).collect();
         let k = camera.intrinsics;
         Ok(DepthView { width: k.width, height: k.height, depth: r.depth, mask })
@@ -118,7 +159,7 @@ impl Renderer {
         camera.validate(0)?;
         let k = camera.intrinsics;
         let (w, h) = (k.width, k.height);
-        let r = rasterize(&self.vertices, &self.triangles, camera, MAX_DEPTH as f64);
+        let r = self.rasterize(camera);
         let mut data = vec![255u8; w * h * 3];
         for (i, &t) in r.triangle.iter().enumerate() {
             if t == NO_HIT {
