@@ -245,26 +245,39 @@ fn setup(view: &View, cam: &[[f64; 3]], screen: &[[f64; 2]], ids: [u32; 3], tri:
     Some(Prim::Flat { edges, w, rect, tri })
 }
 
-/// The columns of `rect` that can pass all three edge tests on a row, widened by a pixel on
-/// each side so that rounding in the division never hides one; the exact tests still decide.
+/// Columns of one row: `outer` holds every pixel that can pass all three edge tests (a pixel
+/// of slack on each side, so that rounding in the division never hides one), and `inner`
+/// (possibly empty) holds pixels at least a pixel inside every edge, which pass for certain.
+struct Span {
+    outer: (i64, i64),
+    inner: (i64, i64),
+}
+
+/// The [`Span`] of a row within `rect`, or `None` if no pixel of it can be inside.
 #[inline]
-fn span(edges: &[Edge; 3], rows: &[f64; 3], rect: &Rect) -> Option<(usize, usize)> {
-    let (mut lo, mut hi) = (rect.u0 as f64, rect.u1 as f64);
-    for (e, r) in edges.iter().zip(rows) {
-        // a·u + r ≥ 0  ⇔  u ≥ −r/a (a > 0) or u ≤ −r/a (a < 0).
-        if e.a > 0.0 {
-            lo = lo.max((-r / e.a).floor() - 1.0);
-        } else if e.a < 0.0 {
-            hi = hi.min((-r / e.a).ceil() + 1.0);
-        } else if *r < 0.0 {
+fn span(edges: &[Edge; 3], rows: &[f64; 3], rect: &Rect) -> Option<Span> {
+    let (mut lo, mut hi) = (rect.u0 as i64, rect.u1 as i64);
+    let (mut ilo, mut ihi) = (lo, hi);
+    for (e, &r) in edges.iter().zip(rows) {
+        // a·u + r ≥ 0  ⇔  u ≥ −r/a (a > 0) or u ≤ −r/a (a < 0). A bound far outside the image
+        // (a nearly horizontal edge) is too coarse to trust, so it only limits `outer` loosely
+        // and makes `inner` empty.
+        let x = -r / e.a;
+        let trusted = x.abs() < 1e6;
+        if e.a > 0.0 && trusted {
+            // trunc(x) − 2 ≤ x − 1 and trunc(x) + 2 ≥ x + 1.
+            lo = lo.max(x as i64 - 2);
+            ilo = ilo.max(x as i64 + 2);
+        } else if e.a < 0.0 && trusted {
+            hi = hi.min(x as i64 + 2);
+            ihi = ihi.min(x as i64 - 2);
+        } else if e.a == 0.0 && r < 0.0 {
             return None;
+        } else if !(e.a == 0.0 && r > 0.0) {
+            (ilo, ihi) = (1, 0);
         }
     }
-    // Written so that NaN bounds keep the whole rectangle row.
-    if lo > hi {
-        return None;
-    }
-    Some((lo as usize, hi as usize))
+    (lo <= hi).then_some(Span { outer: (lo, hi), inner: (ilo.max(lo), ihi.min(hi)) })
 }
 
 /// Rasterizes the triangles (corners index `vertices`, world frame) in `camera`'s view. Only
@@ -312,9 +325,11 @@ pub(crate) fn rasterize(
                             let rows = edges.map(|e| e.b * vf + e.c);
                             let wrow = plane[1] * vf + plane[2];
                             let o = (v - top) * w;
-                            let Some((u0, u1)) = span(edges, &rows, rect) else { continue };
-                            for u in u0..=u1 {
-                                let uf = u as f64;
+                            let Some(sp) = span(edges, &rows, rect) else { continue };
+                            let (lo, hi) = sp.outer;
+                            let (ilo, ihi) = if sp.inner.0 <= sp.inner.1 { sp.inner } else { (hi + 1, hi) };
+                            let test = |u: i64, best: &mut [f64], tout: &mut [u32]| {
+                                let (u, uf) = (u as usize, u as f64);
                                 if edges[0].inside(uf, rows[0])
                                     && edges[1].inside(uf, rows[1])
                                     && edges[2].inside(uf, rows[2])
@@ -325,6 +340,25 @@ pub(crate) fn rasterize(
                                         tout[o + u] = *tri;
                                     }
                                 }
+                            };
+                            for u in lo..ilo.min(hi + 1) {
+                                test(u, &mut best, tout);
+                            }
+                            // Certainly inside: only the depth test is left.
+                            if ilo <= ihi {
+                                let (b, t) = (&mut best[o + ilo as usize..=o + ihi as usize], &mut tout[o + ilo as usize..=o + ihi as usize]);
+                                let mut uf = ilo as f64;
+                                for (bk, tk) in b.iter_mut().zip(t.iter_mut()) {
+                                    let iw = plane[0] * uf + wrow;
+                                    if iw > *bk {
+                                        *bk = iw;
+                                        *tk = *tri;
+                                    }
+                                    uf += 1.0;
+                                }
+                            }
+                            for u in (ihi + 1).max(ilo)..=hi {
+                                test(u, &mut best, tout);
                             }
                         }
                     }

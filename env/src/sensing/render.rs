@@ -54,18 +54,16 @@ pub struct Renderer {
 
 /// Every directed edge has exactly one reverse twin: a closed surface with consistent winding.
 fn is_closed(triangles: &[[u32; 3]]) -> bool {
+    // Key: the undirected edge, then its direction bit; twins sort next to each other.
     let mut edges: Vec<u64> = triangles
         .iter()
         .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
-        .map(|(a, b)| ((a as u64) << 32) | b as u64)
+        .map(|(a, b)| ((a.min(b) as u64) << 33) | ((a.max(b) as u64) << 1) | (a > b) as u64)
         .collect();
     edges.sort_unstable();
     !edges.is_empty()
-        && edges.windows(2).all(|w| w[0] != w[1])
-        && edges.iter().all(|&e| {
-            let (a, b) = (e >> 32, e & 0xffff_ffff);
-            a != b && edges.binary_search(&((b << 32) | a)).is_ok()
-        })
+        && edges.len() % 2 == 0
+        && edges.chunks_exact(2).all(|p| p[0] | 1 == p[1] && p[0] & 1 == 0 && (p[0] >> 33) != ((p[0] >> 1) & 0xffff_ffff))
 }
 
 impl Renderer {
