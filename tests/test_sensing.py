@@ -143,7 +143,8 @@ def test_statistical_outliers_keep_what_open3d_keeps():
     for trial in range(3):
         pts = rng.normal(size=(800, 3)) * [0.05, 0.05, 0.01]
         planted = rng.choice(len(pts), 20, replace=False)
-        pts[planted] = rng.uniform(-0.5, 0.5, size=(20, 3))
+        # Planted well above the flat cloud (sigma 1 cm in z), so Open3D's rule must drop them all.
+        pts[planted] = rng.uniform([-0.5, -0.5, 0.2], [0.5, 0.5, 0.5], size=(20, 3))
         kept = rr.sensing.remove_statistical_outliers(pts, 20, 2.0)
         assert kept.dtype == np.int64
         assert np.array_equal(kept, _open3d_statistical(pts, 20, 2.0)), f"trial {trial}"
