@@ -189,8 +189,20 @@ def test_bad_arrays_are_value_errors(observation):
 def test_bench_sensing_prints_the_peer_json_lines():
     import json
 
-    out = r2s2r("bench", "sensing", "--input", BENCH_INPUT, "--reps", "1", "--warmup", "0", "--threads", "1",
-                "--tasks", "pc_outlier,pc_voxel,tsdf_40")
+    out = r2s2r(
+        "bench",
+        "sensing",
+        "--input",
+        BENCH_INPUT,
+        "--reps",
+        "1",
+        "--warmup",
+        "0",
+        "--threads",
+        "1",
+        "--tasks",
+        "pc_outlier,pc_voxel,tsdf_40",
+    )
     lines = [json.loads(x) for x in out.stdout.splitlines() if x.startswith("{")]
     by_task = {x["task"]: x for x in lines}
     assert set(by_task) == {"pc_outlier", "pc_voxel", "tsdf_40"}

@@ -528,7 +528,12 @@ fn shared_edges_through_pixel_centres_leave_no_cracks() {
     // Pixels on the plane's outer border (row 0, column 0) may fall either side of it.
     let holes: Vec<usize> =
         (0..view.depth.len()).filter(|&i| i % 640 > 0 && i / 640 > 0 && view.mask[i] != 1).collect();
-    assert!(holes.is_empty(), "{} uncovered pixels, first at {:?}", holes.len(), holes.first().map(|i| (i % 640, i / 640)));
+    assert!(
+        holes.is_empty(),
+        "{} uncovered pixels, first at {:?}",
+        holes.len(),
+        holes.first().map(|i| (i % 640, i / 640))
+    );
     let worst = view.depth.iter().filter(|&&z| z > 0.0).map(|&z| (z as f64 - h).abs()).fold(0.0, f64::max);
     assert!(worst < 1e-6, "plane depth off by {worst}");
 }

@@ -143,9 +143,7 @@ def object_clouds(
         ids = np.unique(masks)
         ids = ids[(ids != 0) & (ids != 65535)]
         objects = int(ids.max()) if len(ids) else 0
-    return _r2s2r.object_clouds(
-        depth, masks, k, t, int(objects), float(voxel), int(nb_neighbors), float(std_ratio)
-    )
+    return _r2s2r.object_clouds(depth, masks, k, t, int(objects), float(voxel), int(nb_neighbors), float(std_ratio))
 
 
 def _points(points) -> np.ndarray:
@@ -176,7 +174,16 @@ def remove_radius_outliers(points, nb_points: int, radius: float) -> np.ndarray:
     return _r2s2r.radius_outliers(_points(points), int(nb_points), float(radius))
 
 
-def bench(input: str | os.PathLike, *, reps: int = 20, warmup: int = 3, threads: int = 1, tasks=(), save_depth=None, save_seg=None) -> list[str]:
+def bench(
+    input: str | os.PathLike,
+    *,
+    reps: int = 20,
+    warmup: int = 3,
+    threads: int = 1,
+    tasks=(),
+    save_depth=None,
+    save_seg=None,
+) -> list[str]:
     """Run the shared sensing peer harness's tasks (shared/bench/sensing) on ``input``; one JSON line per task."""
     fs = lambda p: None if p is None else os.fspath(p)  # noqa: E731
     return _r2s2r.bench_sensing(

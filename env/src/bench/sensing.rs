@@ -15,8 +15,8 @@ use super::{cpu_time_s, load1, median};
 use crate::math::Point3;
 use crate::mesh::TriMesh;
 use crate::sensing::{
-    BACKGROUND_ID, Camera, DepthView, NpyArray, ObjectCloudParams, Observation, PointCloud, Renderer,
-    SensingError, TABLE_ID, Tsdf, TsdfParams, estimate_normals, remove_radius_outliers, remove_statistical_outliers,
+    BACKGROUND_ID, Camera, DepthView, NpyArray, ObjectCloudParams, Observation, PointCloud, Renderer, SensingError,
+    TABLE_ID, Tsdf, TsdfParams, estimate_normals, remove_radius_outliers, remove_statistical_outliers,
 };
 
 /// Every task this bench knows, in the order it runs them. The first seven are the peers';
@@ -92,9 +92,10 @@ fn load(dir: &Path) -> Result<Input, SensingError> {
     let mut meshes = Vec::new();
     for (k, m) in field(&scene, &scene_path, "meshes")?.as_array().into_iter().flatten().enumerate() {
         let file = m["file"].as_str().ok_or_else(|| bad(&scene_path, format!("meshes[{k}].file is not a string")))?;
-        let id = m["id"].as_u64().filter(|&i| i < TABLE_ID as u64).ok_or_else(|| {
-            bad(&scene_path, format!("meshes[{k}].id = {} is not an id in 0..65535", m["id"]))
-        })?;
+        let id = m["id"]
+            .as_u64()
+            .filter(|&i| i < TABLE_ID as u64)
+            .ok_or_else(|| bad(&scene_path, format!("meshes[{k}].id = {} is not an id in 0..65535", m["id"])))?;
         let path = dir.join(file);
         let mesh = crate::mesh::read_ply(&path).map_err(|e| bad(&path, e.to_string()))?;
         // Segmentation id 0 is the table there; here 0 means background.
@@ -112,8 +113,12 @@ fn load(dir: &Path) -> Result<Input, SensingError> {
         if rows.len() != 4 || rows.iter().any(|r| r.len() != 4) {
             return Err(bad(&cam_path, format!("cameras[{}].T_world_camera is not 4 × 4 numbers", cameras.len())));
         }
-        let (fx, fy, cx, cy) =
-            (number(c, &cam_path, "fx")?, number(c, &cam_path, "fy")?, number(c, &cam_path, "cx")?, number(c, &cam_path, "cy")?);
+        let (fx, fy, cx, cy) = (
+            number(c, &cam_path, "fx")?,
+            number(c, &cam_path, "fy")?,
+            number(c, &cam_path, "cx")?,
+            number(c, &cam_path, "cy")?,
+        );
         let k = [[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]];
         let t: [[f64; 4]; 4] = std::array::from_fn(|r| std::array::from_fn(|c| rows[r][c]));
         let camera = Camera::from_matrices(w, h, &k, &t, cameras.len()).map_err(|e| bad(&cam_path, e.to_string()))?;
@@ -254,7 +259,8 @@ fn run_tasks(params: &SensingBenchParams, input: &Input) -> Result<Vec<String>, 
         };
         let t = fuse()?;
         let m = measure(reps, warmup, fuse);
-        let extra = json!({ "voxels": res.pow(3), "observed_voxels": t.observed_voxels(), "band_voxels": t.band_voxels() });
+        let extra =
+            json!({ "voxels": res.pow(3), "observed_voxels": t.observed_voxels(), "band_voxels": t.band_voxels() });
         emit(&task, m, extra);
     }
     let pts = &input.points;
@@ -267,14 +273,19 @@ fn run_tasks(params: &SensingBenchParams, input: &Input) -> Result<Vec<String>, 
         let planted = (0..pts.len()).filter(|&i| removed[i] && input.planted[i]).count();
         let inliers = (0..pts.len()).filter(|&i| removed[i] && !input.planted[i]).count();
         let m = measure(reps, warmup, || remove_statistical_outliers(pts, k, ratio));
-        let extra = json!({ "points": pts.len(), "kept": kept.len(), "planted_removed": planted, "inliers_removed": inliers });
+        let extra =
+            json!({ "points": pts.len(), "kept": kept.len(), "planted_removed": planted, "inliers_removed": inliers });
         emit("pc_outlier", m, extra);
     }
     if wanted("pc_radius_outlier") {
         // 16 neighbours within 1 cm: the planted points are ≥ 5 cm from any surface.
         let kept = remove_radius_outliers(pts, 16, 0.01)?;
         let m = measure(reps, warmup, || remove_radius_outliers(pts, 16, 0.01));
-        emit("pc_radius_outlier", m, json!({ "points": pts.len(), "kept": kept.len(), "nb_points": 16, "radius": 0.01 }));
+        emit(
+            "pc_radius_outlier",
+            m,
+            json!({ "points": pts.len(), "kept": kept.len(), "nb_points": 16, "radius": 0.01 }),
+        );
     }
     let voxel = input.cloud["voxel_size"].as_f64().unwrap_or(0.005);
     let cloud = PointCloud::from_points(pts.clone());
@@ -295,12 +306,15 @@ fn run_tasks(params: &SensingBenchParams, input: &Input) -> Result<Vec<String>, 
             depth: views.iter().map(|v| v.depth.clone()).collect(),
             masks: views.iter().map(|v| v.mask.clone()).collect(),
         };
-        let p = ObjectCloudParams::default();
         let objects = objects.unwrap_or(0);
-        let clouds = obs.object_clouds(objects, &p)?;
-        let m = measure(reps, warmup, || obs.object_clouds(objects, &p));
-        let extra = json!({ "views": obs.views(), "objects": objects, "points": clouds.iter().map(PointCloud::len).sum::<usize>() });
-        emit("object_clouds", m, extra);
+        // As is (every pixel a point) and with a 3 mm down-sampling, which merges the views' overlap.
+        for (task, voxel) in [("object_clouds", 0.0), ("object_clouds_voxel3mm", 0.003)] {
+            let p = ObjectCloudParams { voxel, ..Default::default() };
+            let clouds = obs.object_clouds(objects, &p)?;
+            let m = measure(reps, warmup, || obs.object_clouds(objects, &p));
+            let points = clouds.iter().map(PointCloud::len).sum::<usize>();
+            emit(task, m, json!({ "views": obs.views(), "objects": objects, "voxel": voxel, "points": points }));
+        }
     }
     Ok(lines)
 }

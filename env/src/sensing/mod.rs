@@ -21,7 +21,9 @@ pub use self::observation::{
 pub use self::outliers::{mean_neighbor_distances, remove_radius_outliers, remove_statistical_outliers};
 pub use self::picture::scene_picture;
 pub use self::point_cloud::{PointCloud, back_project, fuse_views, split_by_instance};
-pub use self::render::{BACKGROUND_ID, DepthView, MAX_DEPTH, MIN_DEPTH, Renderer, TABLE_ID, TABLE_THICKNESS, instance_colour};
+pub use self::render::{
+    BACKGROUND_ID, DepthView, MAX_DEPTH, MIN_DEPTH, Renderer, TABLE_ID, TABLE_THICKNESS, instance_colour,
+};
 pub use self::tsdf::{TSDF_FORMAT_VERSION, Tsdf, TsdfParams};
 
 mod camera;
@@ -37,7 +39,7 @@ mod npz;
 mod observation;
 mod outliers;
 mod picture;
-mod raster;
 mod point_cloud;
+mod raster;
 mod render;
 mod tsdf;

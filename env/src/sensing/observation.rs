@@ -3,9 +3,12 @@
 
 use std::path::Path;
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::npz::{NpyArray, npz_bytes, parse_npz};
+use super::point_cloud::fuse_views_where;
+use super::{BACKGROUND_ID, TABLE_ID};
 use super::{
     Camera, CameraRig, Intrinsics, NoiseModel, PointCloud, Renderer, SensingError, Tsdf, TsdfParams, apply_noise,
     fuse_views, remove_statistical_outliers, split_by_instance, view_seed,
@@ -131,9 +134,12 @@ impl Observation {
     /// One fused, filtered world-frame cloud per object (entry i is instance id i + 1); objects
     /// no view saw get empty clouds.
     pub fn object_clouds(&self, objects: usize, params: &ObjectCloudParams) -> Result<Vec<PointCloud>, SensingError> {
-        let (pts, ids) = self.fused_cloud()?;
+        // Table and background pixels would be dropped by the split anyway: skip them up front.
+        let (pts, ids) = fuse_views_where(&self.depth, &self.masks, &self.cameras, |id| {
+            id != TABLE_ID && id != BACKGROUND_ID && (id as usize) <= objects
+        })?;
         split_by_instance(&pts, &ids, objects)
-            .into_iter()
+            .into_par_iter()
             .map(|cloud| {
                 let cloud = if params.voxel > 0.0 { cloud.voxel_down_sample(params.voxel)? } else { cloud };
                 if params.nb_neighbors == 0 {

@@ -92,6 +92,16 @@ impl PointCloud {
 /// World points of one depth view (m, 0 or non-finite = no hit), with their mask ids, row-major.
 /// `mask` may be empty, which labels every point 0.
 pub fn back_project(depth: &[f32], mask: &[u16], camera: &Camera) -> Result<(Vec<Point3>, Vec<u16>), SensingError> {
+    back_project_where(depth, mask, camera, |_| true)
+}
+
+/// [`back_project`] of only the pixels whose mask id passes `keep`.
+pub(crate) fn back_project_where(
+    depth: &[f32],
+    mask: &[u16],
+    camera: &Camera,
+    keep: impl Fn(u16) -> bool + Sync,
+) -> Result<(Vec<Point3>, Vec<u16>), SensingError> {
     let k = camera.intrinsics;
     let n = k.pixels();
     if depth.len() != n {
@@ -107,9 +117,10 @@ pub fn back_project(depth: &[f32], mask: &[u16], camera: &Camera) -> Result<(Vec
             let mut ids = Vec::new();
             for u in 0..k.width {
                 let z = depth[v * k.width + u];
-                if z.is_finite() && z > 0.0 {
+                let id = if mask.is_empty() { 0 } else { mask[v * k.width + u] };
+                if z.is_finite() && z > 0.0 && keep(id) {
                     pts.push(camera.back_project(u as Real, v as Real, z as Real));
-                    ids.push(if mask.is_empty() { 0 } else { mask[v * k.width + u] });
+                    ids.push(id);
                 }
             }
             (pts, ids)
@@ -129,6 +140,16 @@ pub fn fuse_views(
     masks: &[Vec<u16>],
     cameras: &[Camera],
 ) -> Result<(Vec<Point3>, Vec<u16>), SensingError> {
+    fuse_views_where(depths, masks, cameras, |_| true)
+}
+
+/// [`fuse_views`] of only the pixels whose mask id passes `keep`.
+pub(crate) fn fuse_views_where(
+    depths: &[Vec<f32>],
+    masks: &[Vec<u16>],
+    cameras: &[Camera],
+    keep: impl Fn(u16) -> bool + Sync,
+) -> Result<(Vec<Point3>, Vec<u16>), SensingError> {
     if depths.len() != cameras.len() || masks.len() != cameras.len() {
         return Err(SensingError::Shape {
             what: "views (depths, masks)".into(),
@@ -138,7 +159,7 @@ pub fn fuse_views(
     }
     let (mut pts, mut ids) = (Vec::new(), Vec::new());
     for ((d, m), c) in depths.iter().zip(masks).zip(cameras) {
-        let (p, i) = back_project(d, m, c)?;
+        let (p, i) = back_project_where(d, m, c, &keep)?;
         pts.extend(p);
         ids.extend(i);
     }

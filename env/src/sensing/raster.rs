@@ -346,7 +346,10 @@ pub(crate) fn rasterize(
                             }
                             // Certainly inside: only the depth test is left.
                             if ilo <= ihi {
-                                let (b, t) = (&mut best[o + ilo as usize..=o + ihi as usize], &mut tout[o + ilo as usize..=o + ihi as usize]);
+                                let (b, t) = (
+                                    &mut best[o + ilo as usize..=o + ihi as usize],
+                                    &mut tout[o + ilo as usize..=o + ihi as usize],
+                                );
                                 let mut uf = ilo as f64;
                                 for (bk, tk) in b.iter_mut().zip(t.iter_mut()) {
                                     let iw = plane[0] * uf + wrow;

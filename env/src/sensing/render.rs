@@ -63,7 +63,9 @@ fn is_closed(triangles: &[[u32; 3]]) -> bool {
     edges.sort_unstable();
     !edges.is_empty()
         && edges.len() % 2 == 0
-        && edges.chunks_exact(2).all(|p| p[0] | 1 == p[1] && p[0] & 1 == 0 && (p[0] >> 33) != ((p[0] >> 1) & 0xffff_ffff))
+        && edges
+            .chunks_exact(2)
+            .all(|p| p[0] | 1 == p[1] && p[0] & 1 == 0 && (p[0] >> 33) != ((p[0] >> 1) & 0xffff_ffff))
 }
 
 impl Renderer {
@@ -85,7 +87,9 @@ impl Renderer {
 
     /// Indexes world-frame meshes, each with the mask id it renders as. A mesh with a
     /// non-finite vertex or an index past its vertices is refused, naming it.
-    pub fn from_meshes<M: Borrow<TriMesh> + Sync>(meshes: impl IntoIterator<Item = (M, u16)>) -> Result<Renderer, SensingError> {
+    pub fn from_meshes<M: Borrow<TriMesh> + Sync>(
+        meshes: impl IntoIterator<Item = (M, u16)>,
+    ) -> Result<Renderer, SensingError> {
         let meshes: Vec<(M, u16)> = meshes.into_iter().collect();
         let total: usize = meshes.iter().map(|(m, _)| m.borrow().triangles.len()).sum();
         let mut r = Renderer {

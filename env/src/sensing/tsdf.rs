@@ -155,7 +155,8 @@ impl Tsdf {
                         // Camera coordinates along the column: c(z) = base + z · step.
                         let m = &view.m;
                         let pz = 0.5 * voxel + o[2];
-                        let base: [f32; 3] = std::array::from_fn(|r| m[r][0] * px + m[r][1] * py + m[r][2] * pz + m[r][3]);
+                        let base: [f32; 3] =
+                            std::array::from_fn(|r| m[r][0] * px + m[r][1] * py + m[r][2] * pz + m[r][3]);
                         let step: [f32; 3] = std::array::from_fn(|r| m[r][2] * voxel);
                         for z in 0..res {
                             let zf = z as f32;

@@ -42,8 +42,15 @@ def run(args) -> int:
         if args.input is None:
             raise SystemExit("r2s2r bench sensing: --input DIR is required (shared/bench/sensing/input)")
         tasks = [t for t in args.tasks.split(",") if t]
-        for line in bench(args.input, reps=args.reps, warmup=args.warmup, threads=args.threads, tasks=tasks,
-                          save_depth=args.save_depth, save_seg=args.save_seg):
+        for line in bench(
+            args.input,
+            reps=args.reps,
+            warmup=args.warmup,
+            threads=args.threads,
+            tasks=tasks,
+            save_depth=args.save_depth,
+            save_seg=args.save_seg,
+        ):
             print(line, flush=True)
         return 0
     if args.what == "can-grasp":
