@@ -146,6 +146,9 @@ pub fn show_scene(py: Python<'_>, scene: PathBuf, out: PathBuf, width: usize, he
     })
 }
 
+/// Points (N, 3) with their mask ids (N,).
+type LabelledCloud<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<u16>>);
+
 fn shape_err(e: numpy::ndarray::ShapeError) -> Error {
     Error::Argument(format!("array shape: {e}"))
 }
@@ -270,7 +273,7 @@ pub fn fused_cloud<'py>(
     intrinsics: PyReadonlyArray3<'py, f64>,
     extrinsics: PyReadonlyArray3<'py, f64>,
     masks: Option<PyReadonlyArray3<'py, u16>>,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<u16>>)> {
+) -> PyResult<LabelledCloud<'py>> {
     let obs = observation_of(&depth, masks.as_ref(), &intrinsics, &extrinsics)?;
     let (pts, ids) = run(py, move || Ok(obs.fused_cloud()?))?;
     Ok((xyz(py, pts.iter().map(|p| [p.x, p.y, p.z])), Array1::from_vec(ids).into_pyarray(py)))

@@ -189,10 +189,11 @@ fn setup(view: &View, cam: &[[f64; 3]], screen: &[[f64; 2]], ids: [u32; 3], tri:
     }
     let zmin = q[0][2].min(q[1][2]).min(q[2][2]);
     let zmax = q[0][2].max(q[1][2]).max(q[2][2]);
-    if !(zmax >= MIN_DEPTH) {
+    // Corners are finite (checked when indexed), so these comparisons see no NaN.
+    if zmax < MIN_DEPTH {
         return None;
     }
-    if !(zmin >= MIN_DEPTH) {
+    if zmin < MIN_DEPTH {
         // Clip to z ≥ MIN_DEPTH only to bound the pixels; the per-pixel test is exact anyway.
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
         for k in 0..3 {

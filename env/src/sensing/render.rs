@@ -62,7 +62,7 @@ fn is_closed(triangles: &[[u32; 3]]) -> bool {
         .collect();
     edges.sort_unstable();
     !edges.is_empty()
-        && edges.len() % 2 == 0
+        && edges.len().is_multiple_of(2)
         && edges
             .chunks_exact(2)
             .all(|p| p[0] | 1 == p[1] && p[0] & 1 == 0 && (p[0] >> 33) != ((p[0] >> 1) & 0xffff_ffff))
