@@ -1,4 +1,5 @@
-//! Sensing: posed pinhole cameras and rigs, exact ray-cast depth and instance masks, depth noise
+//! Sensing: posed pinhole cameras and rigs, exact depth and instance masks (pinhole rasterization,
+//! the same answers as ray casting every pixel), depth noise
 //! (SimKinect, GIGA's Gamma model), point clouds (fusion, per-object extraction, down-sampling,
 //! normals, Open3D-exact outlier removal), TSDF fusion, and observations saved as `.npz`.
 //!
