@@ -4,7 +4,9 @@
 use pyo3::prelude::*;
 
 mod detach;
+mod env;
 mod error;
+mod label;
 mod objects;
 mod scenes;
 mod sensing;
@@ -15,6 +17,8 @@ mod sim;
 fn _r2s2r(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     error::register(m)?;
+    label::register(m)?;
+    env::register(m)?;
     objects::register(m)?;
     scenes::register(m)?;
     sensing::register(m)?;

@@ -27,6 +27,8 @@ const MIN_LINK_MASS: f32 = 0.05;
 /// Motor damping over stiffness, s (the peers' kd/kp). Much more damping makes rapier's
 /// ForceBased motor a soft constraint that squeezes with a few newtons instead of the cap.
 const DAMPING_RATIO: Real = 0.01;
+/// Longest wait for the scene's objects to fall asleep before the snapshot, s.
+const SLEEP_WAIT: Real = 4.0;
 
 /// Every part of a rapier world that carries state; the pipelines are workspaces and start fresh.
 #[derive(Clone)]
@@ -95,6 +97,8 @@ pub struct GraspWorld {
     table: ColliderHandle,
     object_bodies: Vec<RigidBodyHandle>,
     object_colliders: Vec<ColliderHandle>,
+    /// Object poses in the snapshot, after the wait for sleep: what neighbours are judged against.
+    rest_poses: Vec<Isometry3>,
     link_bodies: Vec<RigidBodyHandle>,
     joints: Vec<ImpulseJointHandle>,
     /// Which finger (0 or 1) each link belongs to, if any.
@@ -109,6 +113,17 @@ impl GraspWorld {
         config.validate()?;
         let sw = SceneWorld::build(scene, &config.world)?;
         let SceneWorld { mut world, table, bodies: object_bodies, colliders: object_colliders } = sw;
+        // Let the resting objects fall asleep before the gripper joins (stepping
+        // it would leave its joints' impulses in the snapshot), so a trial simulates only
+        // what the gripper touches (contact wakes a body). rapier sleeps a body after 2 s at
+        // rest; objects that never settle stay awake and are simulated as before.
+        for _ in 0..(SLEEP_WAIT / config.world.dt as Real) as usize {
+            if object_bodies.iter().all(|h| world.bodies[*h].is_sleeping()) {
+                break;
+            }
+            world.step();
+        }
+        let rest_poses = object_bodies.iter().map(|h| from_glam_pose(world.bodies[*h].position())).collect();
         let park = Isometry3::translation(0.0, 0.0, PARK_HEIGHT);
         let q_open = gripper.manifest.open_value;
         let poses = gripper.link_poses(q_open);
@@ -193,6 +208,7 @@ impl GraspWorld {
             gripper: Arc::new(gripper.clone()),
             config: config.clone(),
             snapshot: WorldSnapshot::capture(&world),
+            rest_poses,
             table,
             object_bodies,
             object_colliders,
@@ -222,17 +238,8 @@ impl GraspWorld {
     pub fn run(&self, grasp: &Grasp, target: usize, seed: u64) -> Result<Outcome, SimError> {
         let (g, cfg) = (&*self.gripper, &self.config);
         self.check_grasp(grasp, target)?;
-        let q_pre = g.drive_for_width((grasp.width + cfg.width_margin).min(g.manifest.max_width));
-        let shape_at = |q: Real| {
-            let poses = g.link_poses(q);
-            let mut v = Vec::new();
-            for (link, pose) in g.links.iter().zip(&poses) {
-                v.extend(link.shapes.iter().map(|(at, s)| (pose * at, s.clone())));
-            }
-            GripperShape::new(v)
-        };
-        let open_shape = shape_at(q_pre);
-        let back = |pose: &Isometry3, d: Real| pose * Translation3::new(0.0, 0.0, -d);
+        let q_pre = self.pre_shape(grasp);
+        let open_shape = self.shape_at(q_pre);
         let pregrasp = back(&grasp.pose, cfg.pregrasp_distance);
         let mut out = Outcome {
             is_success: false,
@@ -249,7 +256,7 @@ impl GraspWorld {
             o.failure_reason = Some(r);
             Ok(o)
         };
-        if open_shape.hits(&self.collision, &grasp.pose) || open_shape.hits(&self.collision, &pregrasp) {
+        if self.open_hits(&open_shape, grasp) {
             return fail(out, FailureReason::CollisionOnApproach);
         }
 
@@ -274,6 +281,9 @@ impl GraspWorld {
         out.executed_pose = executed;
 
         let mut world = self.snapshot.restore();
+        // The target is about to be squeezed: simulate it from the start rather than rely on a
+        // contact to wake it (linkage fingers can press a sleeping body without waking it).
+        world.bodies[self.object_bodies[target]].wake_up(true);
         self.place_gripper(&mut world, &back(&executed, cfg.pregrasp_distance), q_pre);
         let dt = cfg.world.dt as Real;
         let steps = |t: Real| ((t / dt).round() as usize).max(1);
@@ -324,12 +334,12 @@ impl GraspWorld {
             }
         }
         out.target_height = self.lowest_point(&world, target);
-        for (i, obj) in self.scene.objects.iter().enumerate().filter(|(i, _)| *i != target) {
+        for (i, rest) in self.rest_poses.iter().enumerate().filter(|(i, _)| *i != target) {
             let now = from_glam_pose(world.bodies[self.object_bodies[i]].position());
-            let tilt = tilt_between(&obj.pose.rotation, &now.rotation);
+            let tilt = tilt_between(&rest.rotation, &now.rotation);
             out.max_neighbour_tilt = out.max_neighbour_tilt.max(tilt);
             out.max_neighbour_shift =
-                out.max_neighbour_shift.max((now.translation.vector - obj.pose.translation.vector).norm());
+                out.max_neighbour_shift.max((now.translation.vector - rest.translation.vector).norm());
         }
         let held = out.target_height > cfg.hold_height && self.touch_sides(&world, target_col) == [true, true];
         if !held {
@@ -340,6 +350,34 @@ impl GraspWorld {
         }
         out.is_success = true;
         Ok(out)
+    }
+
+    /// Whether the gripper, pre-shaped for `grasp`, intersects the table or an object at the
+    /// grasp pose or at the pre-grasp pose: the collision pre-filter of candidate sampling, and
+    /// the first test of every trial. Exact (parry), and much cheaper than a trial.
+    pub fn collides(&self, grasp: &Grasp) -> bool {
+        self.open_hits(&self.shape_at(self.pre_shape(grasp)), grasp)
+    }
+
+    fn open_hits(&self, open_shape: &GripperShape, grasp: &Grasp) -> bool {
+        let pregrasp = back(&grasp.pose, self.config.pregrasp_distance);
+        open_shape.hits(&self.collision, &grasp.pose) || open_shape.hits(&self.collision, &pregrasp)
+    }
+
+    /// The drive value the gripper opens to before a grasp: its width plus the margin.
+    fn pre_shape(&self, grasp: &Grasp) -> Real {
+        let g = &self.gripper;
+        g.drive_for_width((grasp.width + self.config.width_margin).min(g.manifest.max_width))
+    }
+
+    /// The gripper's collision shapes in the grasp frame at drive value `q`.
+    fn shape_at(&self, q: Real) -> GripperShape {
+        let g = &self.gripper;
+        let mut v = Vec::new();
+        for (link, pose) in g.links.iter().zip(&g.link_poses(q)) {
+            v.extend(link.shapes.iter().map(|(at, s)| (pose * at, s.clone())));
+        }
+        GripperShape::new(v)
     }
 
     fn check_grasp(&self, grasp: &Grasp, target: usize) -> Result<(), SimError> {
@@ -432,6 +470,11 @@ impl GraspWorld {
     fn lowest_point(&self, world: &PhysicsWorld, target: usize) -> Real {
         world.colliders[self.object_colliders[target]].compute_aabb().mins.z as Real
     }
+}
+
+/// `pose` moved back by `d` along its approach (grasp z).
+fn back(pose: &Isometry3, d: Real) -> Isometry3 {
+    pose * Translation3::new(0.0, 0.0, -d)
 }
 
 /// Motor stiffness and damping of joint `j`: the force limit is reached at a position error of

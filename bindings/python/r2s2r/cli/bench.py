@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import time
 
 
 def add_parser(sub) -> None:
@@ -13,12 +15,16 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "what",
-        choices=["objects", "can-grasp", "sensing"],
+        choices=["objects", "can-grasp", "label", "env", "sensing"],
         help="objects: build the 546-object set; sample+settle a scene. "
         "can-grasp: the peers' standard can-grasp trial (one JSON line, as shared/bench/peers). "
+        "label: label a 10-object scene (--candidates x --label-trials), beside VGN's PyBullet labeller estimated "
+        "from the peers' per-trial CPU time (--peer-results). "
+        "env: grasp attempts per second through R2S2RGrasp (reset + step, observation included), "
+        "single env vs the native vector env. "
         "sensing: the sensing peers' tasks on their shared input (JSON lines, as shared/bench/sensing)",
     )
-    p.add_argument("--repeats", type=int, default=5, help="objects: timed repetitions (default 5)")
+    p.add_argument("--repeats", type=int, default=5, help="objects, env: timed repetitions (default 5)")
     p.add_argument("--seed", type=int, default=0, help="objects: seed (default 0)")
     p.add_argument("--trials", type=int, default=20, help="can-grasp: timed trials per variant (default 20)")
     p.add_argument("--warmup", type=int, default=3, help="can-grasp, sensing: untimed repetitions first (default 3)")
@@ -30,12 +36,40 @@ def add_parser(sub) -> None:
     p.add_argument("--save-seg", default=None, help="sensing: write the segmentation (V,H,W) int16 .npy here")
     p.add_argument("--label", default="default", help="can-grasp: configuration name in the JSON line")
     p.add_argument("--variant", choices=["single", "clutter", "both"], default="both", help="can-grasp variant")
+    p.add_argument("--scene", default=None, help="label: scene to label (default: a 10-object test scene)")
+    p.add_argument("--candidates", type=int, default=1000, help="label: candidates (default 1000)")
+    p.add_argument("--label-trials", type=int, default=5, help="label: trials per candidate (default 5)")
+    p.add_argument(
+        "--peer-results",
+        default=None,
+        help="label: a peers' JSON-lines file (shared/bench/peers/results/runN.jsonl) for the PyBullet estimate",
+    )
+    p.add_argument("--attempts", type=int, default=20, help="env: grasp attempts per timed pass (default 20)")
+    p.add_argument("--num-envs", type=int, default=2, help="env: sub-envs of the native vector env (default 2)")
+    p.add_argument(
+        "--scene-variant",
+        choices=["original", "rearranged"],
+        default="original",
+        help="env: original scenes (worlds and clean views cached per scene) or rearranged ones "
+        "(a new scene, world and render every episode)",
+    )
+    p.add_argument("--obs-mode", choices=["depth", "pointcloud", "tsdf"], default="depth", help="env: observation")
+    p.add_argument(
+        "--policy",
+        choices=["random", "top-down"],
+        default="top-down",
+        help="env: random actions (most fail early), or a top-down grasp over a random target's "
+        "points (full trials; uses the point-cloud observation)",
+    )
     p.set_defaults(run=run)
 
 
 def run(args) -> int:
     from r2s2r import _r2s2r
 
+    if args.what == "env":
+        print(json.dumps(bench_env(args), indent=2))
+        return 0
     if args.what == "sensing":
         from r2s2r.sensing import bench
 
@@ -59,5 +93,132 @@ def run(args) -> int:
         for line in bench_can_grasp(args.variant, args.trials, args.warmup, args.label):
             print(line, flush=True)
         return 0
+    if args.what == "label":
+        print(json.dumps(bench_label(args), indent=2))
+        return 0
     print(json.dumps(json.loads(_r2s2r.bench_objects(args.repeats, args.seed)), indent=2))
     return 0
+
+
+def ten_object_scene(seed: int) -> str:
+    """A generated 10-object test scene in a temporary folder."""
+    import tempfile
+
+    from r2s2r import scenes
+
+    out = tempfile.mkdtemp(prefix="r2s2r-bench-scene-")
+    scenes.generate("test", 1, seed, out, min_objects=10, max_objects=10)
+    return os.path.join(out, sorted(f for f in os.listdir(out) if f.endswith(".json"))[0])
+
+
+def pybullet_trial_ms(path: str) -> float | None:
+    """Median CPU ms per clutter trial of VGN's PyBullet configuration in a peers' results file."""
+    for line in open(path):
+        if not line.startswith("{"):
+            continue
+        r = json.loads(line)
+        if r.get("sim") == "pybullet" and "vgn" in r.get("config", "") and "variants" in r:
+            return r["variants"]["clutter"]["cpu_ms"]["median"]
+    return None
+
+
+def bench_label(args) -> dict:
+    """Labels one scene once with every core and reports the cost per labelled grasp."""
+    import tempfile
+
+    from r2s2r.label import label
+
+    scene = args.scene or ten_object_scene(args.seed)
+    out = os.path.join(tempfile.mkdtemp(prefix="r2s2r-bench-label-"), "labels.npz")
+    cpu0 = time.process_time()
+    r = label(scene, out, seed=args.seed, progress=False, candidates=args.candidates, trials=args.label_trials)
+    r["cpu_seconds"] = time.process_time() - cpu0
+    trials = r["candidates"] * r["trials"]
+    r["ms_per_trial_wall"] = 1e3 * r["seconds"] / max(trials, 1)
+    r["load_average"] = os.getloadavg()
+    if args.peer_results:
+        ms = pybullet_trial_ms(args.peer_results)
+        if ms is not None:
+            # The same trials in VGN's labeller, one PyBullet process per core.
+            est = ms * trials / 1e3 / r["threads"]
+            r["pybullet_vgn_estimate_seconds"] = est
+            r["speedup_vs_pybullet_vgn"] = est / r["seconds"]
+    return r
+
+
+def top_down_actions(obs: dict, env):
+    """Per sub-env, a top-down grasp 3 cm below the top of the target's points, at their centre."""
+    import numpy as np
+
+    rows = []
+    for points, seg, target in zip(obs["points"], obs["segmentation"], obs["target"][:, 0], strict=True):
+        mine = points[seg == target]
+        if len(mine) == 0:
+            rows.append(np.zeros(8))
+            continue
+        (lo, hi), top = np.percentile(mine[:, :2], [5, 95], axis=0), mine[:, 2].max()
+        pose = np.diag([1.0, -1.0, -1.0, 1.0])
+        pose[:3, 3] = [*(0.5 * (lo + hi)), max(top - 0.03, 0.01)]
+        rows.append(env.grasp_to_action(pose, 0.08))
+    return np.asarray(rows, dtype=np.float32)
+
+
+def bench_env(args) -> dict:
+    """Grasp attempts per second (reset + policy + step, observation included), single env and
+    native vector env, over the same episodes; the median of ``--repeats`` timed passes.
+
+    Process CPU time (all threads) per attempt is reported beside the wall time: on a loaded
+    machine the wall time mostly measures waiting for a core, the CPU time still the work.
+    """
+    import statistics
+    import time
+
+    import gymnasium as gym
+    import numpy as np
+
+    kwargs = {"variant": args.scene_variant, "obs_mode": args.obs_mode}
+    if args.policy == "top-down":
+        kwargs.update(obs_mode="pointcloud", target="random")
+    n = args.num_envs
+    out = {"attempts": args.attempts, "repeats": args.repeats, "num_envs": n, "policy": args.policy, **kwargs}
+    env = gym.make("R2S2RGrasp", **kwargs)
+    # Sub-env i reset with seed s runs what R2S2RGraspEnv.reset(seed=s) runs, so the vector env
+    # times the very same episodes; its resets are explicit (autoreset disabled) and timed.
+    vec = gym.make_vec("R2S2RGrasp", num_envs=n, autoreset_mode="disabled", **kwargs)
+    seeds = [args.seed + k for k in range(args.attempts - args.attempts % n)]
+
+    def act(obs: dict, seeds: list[int]) -> np.ndarray:
+        """(len(seeds), 8) actions; a random action depends only on its episode's seed."""
+        if args.policy == "random":
+            return np.stack([np.random.default_rng(s).uniform(-1, 1, 8) for s in seeds]).astype(np.float32)
+        return top_down_actions(obs, env.unwrapped)
+
+    def single_pass() -> int:
+        wins = 0
+        for s in seeds:
+            obs, _ = env.reset(seed=s)
+            wins += env.step(act({k: v[None] for k, v in obs.items()}, [s])[0])[4]["is_success"]
+        return wins
+
+    def vector_pass() -> int:
+        wins = 0
+        for i in range(0, len(seeds), n):
+            obs, _ = vec.reset(seed=seeds[i : i + n])
+            wins += int(vec.step(act(obs, seeds[i : i + n]))[1].sum())
+        return wins
+
+    for name, run_pass in (("single", single_pass), ("vector", vector_pass)):
+        run_pass()  # fills the per-scene caches (worlds, clean views)
+        rates, cpu = [], []
+        for _ in range(args.repeats):
+            t, c = time.perf_counter(), time.process_time()
+            wins = run_pass()
+            rates.append(len(seeds) / (time.perf_counter() - t))
+            cpu.append((time.process_time() - c) / len(seeds))
+        out[name] = {
+            "attempts_per_s": statistics.median(rates),
+            "cpu_s_per_attempt": statistics.median(cpu),
+            "successes": wins,
+        }
+    out["speedup"] = out["vector"]["attempts_per_s"] / out["single"]["attempts_per_s"]
+    return out
