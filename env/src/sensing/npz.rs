@@ -27,6 +27,8 @@ macro_rules! typed_array {
         }
 
         /// The values, if the dtype matches.
+        // One-byte types make the length check `% 1`; it is the same macro for every width.
+        #[allow(clippy::modulo_one)]
         pub fn $to(&self) -> Option<Vec<$t>> {
             const N: usize = std::mem::size_of::<$t>();
             (self.descr == $descr && self.data.len() % N == 0)
@@ -45,6 +47,8 @@ impl NpyArray {
     typed_array!(from_u64, to_u64, u64, "<u8");
 
     /// A numpy unicode scalar (`<U{n}`, UTF-32): strings load with `allow_pickle=False`.
+    // Infallible and returning an array, so not `FromStr`.
+    #[allow(clippy::should_implement_trait)]
     pub fn from_str(text: &str) -> NpyArray {
         Self::from_strs(&[], &[text])
     }
