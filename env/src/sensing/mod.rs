@@ -1,4 +1,5 @@
-//! Sensing: posed pinhole cameras and rigs, exact ray-cast depth and instance masks, depth noise
+//! Sensing: posed pinhole cameras and rigs, exact depth and instance masks (pinhole rasterization,
+//! the same answers as ray casting every pixel), depth noise
 //! (SimKinect, GIGA's Gamma model), point clouds (fusion, per-object extraction, down-sampling,
 //! normals, Open3D-exact outlier removal), TSDF fusion, and observations saved as `.npz`.
 //!
@@ -21,7 +22,9 @@ pub use self::observation::{
 pub use self::outliers::{mean_neighbor_distances, remove_radius_outliers, remove_statistical_outliers};
 pub use self::picture::scene_picture;
 pub use self::point_cloud::{PointCloud, back_project, fuse_views, split_by_instance};
-pub use self::render::{BACKGROUND_ID, DepthView, MAX_DEPTH, Renderer, TABLE_ID, TABLE_THICKNESS, instance_colour};
+pub use self::render::{
+    BACKGROUND_ID, DepthView, MAX_DEPTH, MIN_DEPTH, Renderer, TABLE_ID, TABLE_THICKNESS, instance_colour,
+};
 pub use self::tsdf::{TSDF_FORMAT_VERSION, Tsdf, TsdfParams};
 
 mod camera;
@@ -38,5 +41,6 @@ mod observation;
 mod outliers;
 mod picture;
 mod point_cloud;
+mod raster;
 mod render;
 mod tsdf;
