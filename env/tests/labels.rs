@@ -100,7 +100,7 @@ fn labels_repeat_exactly_for_a_seed_and_change_with_it() {
     assert_eq!(da, db, "same seed, different label bytes");
     assert_ne!(da, dc, "another seed should draw other candidates");
     assert_eq!(a.labels.len(), a.candidates.len());
-    assert!(a.labels.labels.iter().any(|&l| l == 1), "no positive among {} candidates", a.labels.len());
+    assert!(a.labels.labels.contains(&1), "no positive among {} candidates", a.labels.len());
 }
 
 #[test]

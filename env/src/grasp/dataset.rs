@@ -38,7 +38,7 @@ impl TrainingInputs {
         let obs = observe_scene(scene, &observe)?;
         let (points, ids) = obs.fused_cloud()?;
         let (cloud, cloud_ids) = if config.cloud_points > 0 && points.len() > config.cloud_points {
-            let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, 0x636c_6f75_64, 0));
+            let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, 0x0063_6c6f_7564, 0));
             let mut keep = sample(&mut rng, points.len(), config.cloud_points).into_vec();
             keep.sort_unstable();
             (keep.iter().map(|&i| points[i]).collect(), keep.iter().map(|&i| ids[i]).collect())
