@@ -2,7 +2,8 @@
 //! tabletop clutter.
 //!
 //! The modules follow the data flow of the design: [`objects`] make watertight [`mesh`]es,
-//! [`scene`] places them on a table and settles them with [`sim`] (rapier).
+//! [`scene`] places them on a table and settles them with [`sim`] (rapier); [`sensing`] observes
+//! scenes and [`reconstruct`] turns the observations into replicas.
 //!
 //! # Naming scheme
 //! - Nouns are the paper's: `Scene`, `ObjectModel`, `ObjectSet`, `Category`.
@@ -18,6 +19,7 @@ pub mod io;
 pub mod math;
 pub mod mesh;
 pub mod objects;
+pub mod reconstruct;
 pub mod scene;
 pub mod sensing;
 pub mod sim;
@@ -27,6 +29,7 @@ pub mod prelude {
     pub use crate::gripper::GripperModel;
     pub use crate::math::*;
     pub use crate::mesh::{MeshTopology, TriMesh};
+    pub use crate::reconstruct::{MiseParams, Normalization, OccupancyModel, ReconstructParams, ShapeMethod};
     pub use crate::objects::{Category, ObjectModel, ObjectRecipe, ObjectSet, ObjectSetParams, Split};
     pub use crate::scene::{Scene, SceneObject};
     pub use crate::sim::{FailureReason, Grasp, GraspConfig, Outcome, simulate_grasp, simulate_grasps};

@@ -1,21 +1,26 @@
-//! Triangle meshes: the type, its file formats, repair, convex decomposition and topology checks.
+//! Triangle meshes: the type, its file formats, repair, convex decomposition, topology checks,
+//! surface sampling, inside tests and reconstruction scores.
 
 pub use self::decompose::{DecompositionParams, convex_decompose, convex_decompose_cached};
 pub use self::error::MeshError;
 pub use self::file::{read_mesh, write_mesh};
-pub use self::metrics::MeshTopology;
+pub use self::inside::InsideTest;
+pub use self::metrics::{MeshTopology, ShapeMetrics, ShapeMetricsParams};
 pub use self::obj::{read_obj, write_obj};
 pub use self::ply::{read_parts_ply, read_ply, write_parts_ply, write_ply};
 pub use self::repair::{RepairParams, RepairReport, repair_mesh, weld_vertices};
+pub use self::sample::sample_surface;
 pub use self::stl::{read_stl, write_stl};
 pub use self::tri_mesh::TriMesh;
 
 mod decompose;
 mod error;
 mod file;
+mod inside;
 mod metrics;
 mod obj;
 mod ply;
 mod repair;
+mod sample;
 mod stl;
 mod tri_mesh;

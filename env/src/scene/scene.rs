@@ -20,8 +20,12 @@ pub enum SceneSource {
     Replica {
         /// Id of the observed scene.
         scene: String,
-        /// The reconstruction method (`convonet`, `retrieval`, `ground_truth`).
+        /// The reconstruction method (`convonet`, `retrieval`, `hull`, `ground_truth`).
         method: String,
+        /// Warnings and the fallbacks taken for bad input, one line per object concerned
+        /// (absent from the file when there are none).
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        notes: Vec<String>,
     },
 }
 

@@ -1,0 +1,153 @@
+//! A digital replica of an observed scene: the paper's Algorithm 1.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use super::{
+    CloudCheckParams, CloudVerdict, MiseParams, ReconstructError, ShapeMethod, check_cloud, reconstruct_object_mesh,
+};
+use crate::math::{Isometry3, Point3, Real};
+use crate::mesh::{DecompositionParams, TriMesh, convex_decompose, convex_decompose_cached};
+use crate::objects::ObjectModel;
+use crate::scene::{Scene, SceneObject, SceneSource};
+use crate::sensing::{ObjectCloudParams, Observation};
+
+/// Knobs of [`reconstruct_scene`].
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ReconstructParams {
+    /// Outlier removal and the bad-input rules.
+    pub check: CloudCheckParams,
+    /// MISE, for learned methods.
+    pub mise: MiseParams,
+    /// Convex decomposition of every reconstructed mesh.
+    pub decomposition: DecompositionParams,
+    /// Where decompositions are cached (default none: always computed).
+    pub cache_dir: Option<PathBuf>,
+}
+
+/// What happened to each object, beside the replica.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ReplicaReport {
+    /// Per source object: the points of its cloud (before filtering).
+    pub cloud_points: Vec<usize>,
+    /// Per source object: its index in the replica, or `None` if it was left out.
+    pub replica_index: Vec<Option<usize>>,
+    /// Warnings and fallbacks, also recorded in the replica's source.
+    pub notes: Vec<String>,
+    /// Occupancy queries made by MISE, over all objects.
+    pub evaluated: usize,
+}
+
+/// Builds the replica of `scene` from its observation `obs` with `method`.
+///
+/// Per object: its fused cloud (instance masks are the segmentation) → outlier removal and the
+/// bad-input rules of [`check_cloud`] → the method's world-frame mesh → convex decomposition.
+/// A reconstructed object's mesh is stored centred on `T_WO`'s translation with that pose, so
+/// `pose · mesh = mesh_W`; its material (density, friction) is the source object's. A method
+/// that fails on an object falls back to the cloud's convex hull, with a note.
+pub fn reconstruct_scene(
+    scene: &Scene,
+    obs: &Observation,
+    method: &mut ShapeMethod<'_>,
+    params: &ReconstructParams,
+) -> Result<(Scene, ReplicaReport), ReconstructError> {
+    let name = method.name().to_string();
+    let raw = ObjectCloudParams { voxel: 0.0, nb_neighbors: 0, std_ratio: 2.0 };
+    let clouds = obs.object_clouds(scene.objects.len(), &raw)?;
+    let mut report = ReplicaReport::default();
+    let mut objects = Vec::new();
+    for (i, (src, cloud)) in scene.objects.iter().zip(&clouds).enumerate() {
+        report.cloud_points.push(cloud.len());
+        let mut note = |s: String| report.notes.push(format!("object {i} ({}): {s}", src.model.id));
+        if let ShapeMethod::GroundTruth = method {
+            report.replica_index.push(Some(objects.len()));
+            objects.push(src.clone());
+            continue;
+        }
+        let points = match check_cloud(&cloud.points, &params.check)? {
+            CloudVerdict::Skip(why) => {
+                note(why);
+                report.replica_index.push(None);
+                continue;
+            }
+            CloudVerdict::Use { points, note: n } => {
+                if let Some(n) = n {
+                    note(n);
+                }
+                points
+            }
+        };
+        let (mesh_w, center) = match method {
+            ShapeMethod::GroundTruth => unreachable!("handled above"),
+            ShapeMethod::Hull => (convex_hull(&points)?, None),
+            ShapeMethod::Retrieval(db) => match db.fit(src.category(), &points) {
+                Some((mesh, _, _)) => (mesh, None),
+                None => {
+                    note(format!("no {} in the retrieval database: used the convex hull", src.category()));
+                    (convex_hull(&points)?, None)
+                }
+            },
+            ShapeMethod::Learned { model, .. } => match reconstruct_object_mesh(&points, &mut **model, &params.mise) {
+                Ok(r) => {
+                    report.evaluated += r.evaluated;
+                    (r.mesh, Some(r.normalization.center))
+                }
+                Err(e) => {
+                    note(format!("{e}: used the convex hull"));
+                    (convex_hull(&points)?, None)
+                }
+            },
+        };
+        let center = center.unwrap_or_else(|| {
+            let (lo, hi) = mesh_w.aabb();
+            nalgebra::center(&lo, &hi)
+        });
+        let mesh = TriMesh {
+            vertices: mesh_w.vertices.iter().map(|p| Point3::from(p - center.coords)).collect(),
+            triangles: mesh_w.triangles,
+        };
+        let parts = match &params.cache_dir {
+            Some(dir) => {
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| crate::mesh::MeshError::Io { path: dir.clone(), source: e })?;
+                convex_decompose_cached(&mesh, &params.decomposition, dir)?.0
+            }
+            None => convex_decompose(&mesh, &params.decomposition),
+        };
+        let density = src.model.mass / src.model.mesh.volume().max(1e-12);
+        let hash = mesh.content_hash();
+        let model = ObjectModel {
+            id: format!("{}_{name}_{}", src.model.id, &hash[..8.min(hash.len())]),
+            category: src.category(),
+            mass: (density * mesh.volume()).max(1e-4),
+            friction: src.model.friction,
+            mesh,
+            parts,
+        };
+        report.replica_index.push(Some(objects.len()));
+        objects.push(SceneObject { pose: Isometry3::translation(center.x, center.y, center.z), model: Arc::new(model) });
+    }
+    let replica = Scene {
+        id: format!("{}_{name}", scene.id),
+        source: SceneSource::Replica { scene: scene.id.clone(), method: name, notes: report.notes.clone() },
+        seed: scene.seed,
+        table: scene.table.clone(),
+        objects,
+    };
+    Ok((replica, report))
+}
+
+/// The outward convex hull of `points`, the geometric baseline.
+pub(crate) fn convex_hull(points: &[Point3]) -> Result<TriMesh, ReconstructError> {
+    let pts: Vec<_> = points.iter().map(crate::math::to_glam_point).collect();
+    let (v, t) = rapier3d::parry::transformation::convex_hull(&pts);
+    let vertices: Vec<Point3> = v.iter().map(|p| Point3::new(p.x as Real, p.y as Real, p.z as Real)).collect();
+    let mut hull = TriMesh::new(vertices, t)?;
+    if hull.volume() < 0.0 {
+        hull.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+    }
+    if hull.triangles.len() < 4 || hull.volume() <= 0.0 {
+        return Err(ReconstructError::BadCloud { reason: format!("{} points span no volume", points.len()) });
+    }
+    Ok(hull)
+}
