@@ -5,6 +5,7 @@ use pyo3::prelude::*;
 use r2s2r_env::gripper::GripperError;
 use r2s2r_env::mesh::MeshError;
 use r2s2r_env::objects::ObjectError;
+use r2s2r_env::reconstruct::ReconstructError;
 use r2s2r_env::scene::SceneError;
 use r2s2r_env::sensing::SensingError;
 use r2s2r_env::sim::SimError;
@@ -31,6 +32,8 @@ pub enum Error {
     Sim(SimError),
     /// A gripper URDF or manifest could not be loaded.
     Gripper(GripperError),
+    /// An object or scene could not be reconstructed.
+    Reconstruct(ReconstructError),
     /// A bad argument from Python.
     Argument(String),
     /// Rust panicked: a bug, reported rather than crashing the interpreter.
@@ -63,6 +66,15 @@ impl From<SimError> for Error {
         Error::Sim(e)
     }
 }
+impl From<ReconstructError> for Error {
+    fn from(e: ReconstructError) -> Self {
+        match e {
+            ReconstructError::Sensing(s) => Error::Sensing(s),
+            ReconstructError::Mesh(m) => Error::Mesh(m),
+            e => Error::Reconstruct(e),
+        }
+    }
+}
 impl From<GripperError> for Error {
     fn from(e: GripperError) -> Self {
         Error::Gripper(e)
@@ -80,6 +92,7 @@ impl From<Error> for PyErr {
             Error::Panic(m) => R2S2RError::new_err(format!("internal error (please report): {m}")),
             Error::Scene(SceneError::BadParameter { .. })
             | Error::Object(ObjectError::UnknownCategory(_))
+            | Error::Reconstruct(ReconstructError::BadParameter { .. })
             | Error::Sensing(SensingError::Parameter { .. } | SensingError::Intrinsics { .. }) => {
                 PyValueError::new_err(e_to_string(&e))
             }
@@ -108,6 +121,7 @@ fn e_to_string(e: &Error) -> String {
         Error::Sensing(x) => x.to_string(),
         Error::Sim(x) => x.to_string(),
         Error::Gripper(x) => x.to_string(),
+        Error::Reconstruct(x) => x.to_string(),
         Error::Argument(x) | Error::Panic(x) => x.clone(),
     }
 }

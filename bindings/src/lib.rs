@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 mod detach;
 mod error;
 mod objects;
+mod reconstruct;
 mod scenes;
 mod sensing;
 mod sim;
@@ -17,6 +18,7 @@ fn _r2s2r(m: &Bound<'_, PyModule>) -> PyResult<()> {
     error::register(m)?;
     objects::register(m)?;
     scenes::register(m)?;
+    reconstruct::register(m)?;
     sensing::register(m)?;
     sim::register(m)?;
     Ok(())

@@ -13,7 +13,7 @@ use r2s2r_env::sensing::{
 use crate::detach::run;
 use crate::error::Error;
 
-fn noise_model(noise: &str) -> Result<NoiseModel, Error> {
+pub(crate) fn noise_model(noise: &str) -> Result<NoiseModel, Error> {
     match noise {
         "none" => Ok(NoiseModel::None),
         "kinect" => Ok(NoiseModel::Kinect(KinectParams::default())),

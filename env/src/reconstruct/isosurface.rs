@@ -124,7 +124,7 @@ mod test {
     #[test]
     fn a_sphere_is_closed_and_outward() {
         let params = MiseParams { resolution_0: 16, upsampling_steps: 1, ..Default::default() };
-        let grid = mise(&params, |p| p.iter().map(|p| 0.3 - (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()).collect())
+        let grid = mise(&params, |p| p.iter().map(|p| 20.0 * (0.3 - (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())).collect())
             .unwrap();
         let mesh = extract_isosurface(&grid).unwrap();
         let topo = mesh.topology();
@@ -132,7 +132,9 @@ mod test {
         assert_eq!(topo.components, 1);
         assert_eq!(topo.euler_characteristic, 2);
         let v = mesh.volume();
-        let exact = 4.0 / 3.0 * std::f64::consts::PI * 0.3f64.powi(3);
+        // The surface is where 20 (0.3 − r) equals the logit threshold.
+        let r = 0.3 - params.logit_threshold() as f64 / 20.0;
+        let exact = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
         assert!((v - exact).abs() < 0.03 * exact, "{v} vs {exact}");
     }
 

@@ -1,0 +1,38 @@
+"""A trained ConvONet as the occupancy model of ``r2s2r.reconstruct`` (MISE's batched callback)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import torch
+
+from agents.convonet.model import ConvONet, ConvONetConfig
+
+
+def load(path: str | os.PathLike) -> ConvONet:
+    """Read a checkpoint written by ``agents.convonet.train``."""
+    ckpt = torch.load(os.fspath(path), map_location="cpu", weights_only=True)
+    net = ConvONet(ConvONetConfig(**ckpt["config"]))
+    net.load_state_dict(ckpt["state_dict"])
+    net.eval()
+    return net
+
+
+class ConvONetOccupancy:
+    """``encode(cloud)`` once per object, then ``decode(points)`` -> float32 logits, as MISE asks."""
+
+    def __init__(self, net: ConvONet, threads: int | None = None):
+        self.net = net
+        self.planes = None
+        if threads:
+            torch.set_num_threads(threads)
+
+    @torch.no_grad()
+    def encode(self, cloud: np.ndarray) -> None:
+        self.planes = self.net.encoder(torch.from_numpy(np.ascontiguousarray(cloud, dtype=np.float32))[None])
+
+    @torch.no_grad()
+    def decode(self, points: np.ndarray) -> np.ndarray:
+        p = torch.from_numpy(np.ascontiguousarray(points, dtype=np.float32))[None]
+        return self.net.decoder(p, self.planes)[0].numpy().astype(np.float32, copy=False)
