@@ -14,7 +14,7 @@ use r2s2r_env::reconstruct::{
     ShapeMethod, occupancy_samples, reconstruct_scene,
 };
 use r2s2r_env::scene::{load_scene, load_scene_dir, save_scene};
-use r2s2r_env::sensing::{Observation, ObserveParams, observe_scene};
+use r2s2r_env::sensing::{Observation, ObserveParams, RgbImage, observe_scene, scene_picture, write_png};
 
 use crate::detach::run;
 use crate::error::Error;
@@ -118,7 +118,9 @@ fn observe_params(noise: &str, level: f64, seed: u64) -> Result<ObserveParams, E
 ///     metrics_points: surface and volume samples of the shape metrics; 0 = no metrics.
 ///
 /// Returns:
-///     str: JSON with the replica path, its notes, and per object its category, cloud size
+///     str: JSON with the replica path, its notes, `seconds` spent in reconstruction (clouds,
+///     model, MISE, isosurface, decomposition; not observing, saving or scoring), and per
+///     object its category, cloud size
 ///     and (if asked) chamfer_l1, iou, fscore_1pct and normal_consistency against the truth.
 #[pyfunction]
 #[pyo3(signature = (scene, observation, method, out_dir, model=None, train_scenes=None, per_category=8,
@@ -173,7 +175,9 @@ pub fn reconstruct(
             }
             _ => ShapeMethod::Learned { name: "convonet".into(), model: py_model.as_mut().expect("checked") },
         };
+        let t0 = std::time::Instant::now();
         let (replica, report) = reconstruct_scene(&s, &obs, &mut m, &params)?;
+        let seconds = t0.elapsed().as_secs_f64();
         let path = save_scene(&replica, &out_dir)?;
         let mp = ShapeMetricsParams {
             surface_points: metrics_points,
@@ -214,6 +218,7 @@ pub fn reconstruct(
             "method": replica_method(&replica),
             "notes": report.notes,
             "evaluated": report.evaluated,
+            "seconds": seconds,
             "objects": objects,
         })
         .to_string())
@@ -313,11 +318,36 @@ pub fn mesh_contains<'py>(
     Ok(inside.into_pyarray(py))
 }
 
+/// Draws a scene above its replica (each as the oblique and top views of `show_scene`) into
+/// one PNG, atomically.
+#[pyfunction]
+#[pyo3(signature = (scene, replica, out, width=360, height=270))]
+pub fn show_replica(
+    py: Python<'_>,
+    scene: PathBuf,
+    replica: PathBuf,
+    out: PathBuf,
+    width: usize,
+    height: usize,
+) -> PyResult<()> {
+    if width < 16 || height < 16 || width > 4096 || height > 4096 {
+        return Err(Error::Argument(format!("width, height: values {width}, {height} must be within 16-4096")).into());
+    }
+    run(py, move || {
+        let a = scene_picture(&load_scene(&scene)?, width, height)?;
+        let b = scene_picture(&load_scene(&replica)?, width, height)?;
+        let mut data = a.data;
+        data.extend_from_slice(&b.data);
+        write_png(&out, &RgbImage { width: a.width, height: a.height + b.height, data })?;
+        Ok(())
+    })
+}
 
 /// Adds the functions to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(reconstruct, m)?)?;
     m.add_function(wrap_pyfunction!(training_samples, m)?)?;
     m.add_function(wrap_pyfunction!(mesh_contains, m)?)?;
+    m.add_function(wrap_pyfunction!(show_replica, m)?)?;
     Ok(())
 }

@@ -29,8 +29,8 @@ pub mod prelude {
     pub use crate::gripper::GripperModel;
     pub use crate::math::*;
     pub use crate::mesh::{MeshTopology, TriMesh};
-    pub use crate::reconstruct::{MiseParams, Normalization, OccupancyModel, ReconstructParams, ShapeMethod};
     pub use crate::objects::{Category, ObjectModel, ObjectRecipe, ObjectSet, ObjectSetParams, Split};
+    pub use crate::reconstruct::{MiseParams, Normalization, OccupancyModel, ReconstructParams, ShapeMethod};
     pub use crate::scene::{Scene, SceneObject};
     pub use crate::sim::{FailureReason, Grasp, GraspConfig, Outcome, simulate_grasp, simulate_grasps};
 }

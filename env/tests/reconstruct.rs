@@ -151,7 +151,9 @@ fn hull_replica_of_an_observed_scene_round_trips_through_the_scene_format() {
     let (replica, report) = reconstruct_scene(&scene, &obs, &mut ShapeMethod::Hull, &params).unwrap();
     assert_eq!(replica.objects.len(), scene.objects.len(), "{:?}", report.notes);
     match &replica.source {
-        SceneSource::Replica { scene: s, method, .. } => assert_eq!((s.as_str(), method.as_str()), ("test_0000", "hull")),
+        SceneSource::Replica { scene: s, method, .. } => {
+            assert_eq!((s.as_str(), method.as_str()), ("test_0000", "hull"))
+        }
         s => panic!("{s:?}"),
     }
     for (i, o) in replica.objects.iter().enumerate() {
@@ -210,7 +212,8 @@ fn algorithm_1_with_oracle_occupancy_places_every_object_where_it_stands() {
         .collect();
     let mut oracle = SceneOracle { fields, current: 0 };
     let mut method = ShapeMethod::Learned { name: "oracle".into(), model: &mut oracle };
-    let params = ReconstructParams { mise: MiseParams { upsampling_steps: 1, ..Default::default() }, ..Default::default() };
+    let params =
+        ReconstructParams { mise: MiseParams { upsampling_steps: 1, ..Default::default() }, ..Default::default() };
     let (replica, report) = reconstruct_scene(&scene, &obs, &mut method, &params).unwrap();
     assert!(report.notes.is_empty(), "{:?}", report.notes);
     for (i, o) in replica.objects.iter().enumerate() {

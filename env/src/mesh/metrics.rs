@@ -182,7 +182,9 @@ impl ShapeMetrics {
         let half = 0.5 * (1.0 + params.padding);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(params.seed.wrapping_add(2));
         let uniform: Vec<Point3> = (0..params.volume_points)
-            .map(|_| Point3::new(rng.random_range(-half..half), rng.random_range(-half..half), rng.random_range(-half..half)))
+            .map(|_| {
+                Point3::new(rng.random_range(-half..half), rng.random_range(-half..half), rng.random_range(-half..half))
+            })
             .collect();
         let in_pred = super::InsideTest::new(&pred).contains_all(&uniform);
         let in_gt = super::InsideTest::new(&gt).contains_all(&uniform);

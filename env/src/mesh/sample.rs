@@ -20,7 +20,7 @@ pub fn sample_surface(mesh: &TriMesh, count: usize, seed: u64) -> (Vec<Point3>, 
         cumulative.push(total);
         normals.push(if area > 0.0 { n.normalize() } else { Vector3::z() });
     }
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return (Vec::new(), Vec::new());
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -48,7 +48,8 @@ mod test {
         let (p, n) = sample_surface(&cube, 1000, 5);
         assert_eq!(p.len(), 1000);
         for (p, n) in p.iter().zip(&n) {
-            let on = (p.x.abs() - 0.1).abs() < 1e-12 || (p.y.abs() - 0.2).abs() < 1e-12 || (p.z.abs() - 0.3).abs() < 1e-12;
+            let on =
+                (p.x.abs() - 0.1).abs() < 1e-12 || (p.y.abs() - 0.2).abs() < 1e-12 || (p.z.abs() - 0.3).abs() < 1e-12;
             assert!(on, "{p:?}");
             assert!((n.norm() - 1.0).abs() < 1e-12);
         }

@@ -48,7 +48,7 @@ pub fn check_cloud(points: &[Point3], params: &CloudCheckParams) -> Result<Cloud
     if params.min_points < 4 {
         return Err(ReconstructError::parameter("min_points", params.min_points, "must be ≥ 4"));
     }
-    if !(params.link_distance > 0.0) {
+    if params.link_distance.is_nan() || params.link_distance <= 0.0 {
         return Err(ReconstructError::parameter("link_distance", params.link_distance, "must be > 0"));
     }
     if points.len() < params.min_points {

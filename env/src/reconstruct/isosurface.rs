@@ -27,11 +27,7 @@ pub fn extract_isosurface(grid: &OccupancyGrid) -> Result<TriMesh, ReconstructEr
     // Padded lattice coordinates run from -1 to n; index them from 0.
     let m = n + 2;
     let value = |i: usize, j: usize, k: usize| -> f32 {
-        if i == 0 || j == 0 || k == 0 || i > n || j > n || k > n {
-            OUTSIDE
-        } else {
-            grid.value(i - 1, j - 1, k - 1)
-        }
+        if i == 0 || j == 0 || k == 0 || i > n || j > n || k > n { OUTSIDE } else { grid.value(i - 1, j - 1, k - 1) }
     };
     let mut vertices: Vec<Point3> = Vec::new();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
@@ -124,8 +120,10 @@ mod test {
     #[test]
     fn a_sphere_is_closed_and_outward() {
         let params = MiseParams { resolution_0: 16, upsampling_steps: 1, ..Default::default() };
-        let grid = mise(&params, |p| p.iter().map(|p| 20.0 * (0.3 - (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())).collect())
-            .unwrap();
+        let grid = mise(&params, |p| {
+            p.iter().map(|p| 20.0 * (0.3 - (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())).collect()
+        })
+        .unwrap();
         let mesh = extract_isosurface(&grid).unwrap();
         let topo = mesh.topology();
         assert!(topo.is_watertight(), "{topo:?}");

@@ -52,7 +52,11 @@ impl MiseParams {
             return Err(bad("upsampling_steps", self.upsampling_steps, "must be in 0-4"));
         }
         if self.resolution() > 512 {
-            return Err(bad("upsampling_steps", self.upsampling_steps, "gives a finest lattice above 512 cells per axis"));
+            return Err(bad(
+                "upsampling_steps",
+                self.upsampling_steps,
+                "gives a finest lattice above 512 cells per axis",
+            ));
         }
         if !(self.threshold > 0.0 && self.threshold < 1.0) {
             return Err(bad("threshold", self.threshold, "must be in (0, 1)"));
@@ -174,8 +178,7 @@ where
             for di in 0..2 {
                 for dj in 0..2 {
                     for dk in 0..2 {
-                        let (Some(ci), Some(cj), Some(ck)) =
-                            (i.checked_sub(di), j.checked_sub(dj), k.checked_sub(dk))
+                        let (Some(ci), Some(cj), Some(ck)) = (i.checked_sub(di), j.checked_sub(dj), k.checked_sub(dk))
                         else {
                             continue;
                         };

@@ -26,7 +26,9 @@ impl Normalization {
             return Err(ReconstructError::BadCloud { reason: "has no points".into() });
         }
         if let Some(p) = points.iter().find(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite())) {
-            return Err(ReconstructError::BadCloud { reason: format!("holds a non-finite point {:?}", [p.x, p.y, p.z]) });
+            return Err(ReconstructError::BadCloud {
+                reason: format!("holds a non-finite point {:?}", [p.x, p.y, p.z]),
+            });
         }
         let mut lo = points[0];
         let mut hi = points[0];
@@ -36,7 +38,7 @@ impl Normalization {
         }
         let center = nalgebra::center(&lo, &hi);
         let scale = (hi - lo).max();
-        if !(scale > 0.0) {
+        if scale.is_nan() || scale <= 0.0 {
             return Err(ReconstructError::BadCloud { reason: format!("all {} points coincide", points.len()) });
         }
         Ok(Normalization { center, scale })
@@ -62,12 +64,18 @@ impl Normalization {
 
     /// `mesh_W = T_WO · mesh_O`.
     pub fn mesh_to_world(&self, mesh: &TriMesh) -> TriMesh {
-        TriMesh { vertices: mesh.vertices.iter().map(|p| self.to_world(p)).collect(), triangles: mesh.triangles.clone() }
+        TriMesh {
+            vertices: mesh.vertices.iter().map(|p| self.to_world(p)).collect(),
+            triangles: mesh.triangles.clone(),
+        }
     }
 
     /// The inverse of [`Self::mesh_to_world`].
     pub fn mesh_to_normalized(&self, mesh: &TriMesh) -> TriMesh {
-        TriMesh { vertices: mesh.vertices.iter().map(|p| self.normalize(p)).collect(), triangles: mesh.triangles.clone() }
+        TriMesh {
+            vertices: mesh.vertices.iter().map(|p| self.normalize(p)).collect(),
+            triangles: mesh.triangles.clone(),
+        }
     }
 }
 

@@ -78,12 +78,15 @@ pub fn occupancy_samples(
         let n = Normalization::of_cloud(&points)?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
         let f = |p: Point3| [p.x as f32, p.y as f32, p.z as f32];
-        let cloud = (0..params.cloud_points).map(|_| f(n.normalize(&points[rng.random_range(0..points.len())]))).collect();
+        let cloud =
+            (0..params.cloud_points).map(|_| f(n.normalize(&points[rng.random_range(0..points.len())]))).collect();
         let mesh = n.mesh_to_normalized(&o.model.mesh.transformed(&o.pose));
         let uniform = ((params.query_points as Real) * params.uniform_fraction.clamp(0.0, 1.0)) as usize;
         let half = 0.5 * (1.0 + params.padding);
         let mut qs: Vec<Point3> = (0..uniform)
-            .map(|_| Point3::new(rng.random_range(-half..half), rng.random_range(-half..half), rng.random_range(-half..half)))
+            .map(|_| {
+                Point3::new(rng.random_range(-half..half), rng.random_range(-half..half), rng.random_range(-half..half))
+            })
             .collect();
         let (surface, _) = sample_surface(&mesh, params.query_points - uniform, rng.random());
         for p in surface {

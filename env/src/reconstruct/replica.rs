@@ -125,7 +125,8 @@ pub fn reconstruct_scene(
             parts,
         };
         report.replica_index.push(Some(objects.len()));
-        objects.push(SceneObject { pose: Isometry3::translation(center.x, center.y, center.z), model: Arc::new(model) });
+        objects
+            .push(SceneObject { pose: Isometry3::translation(center.x, center.y, center.z), model: Arc::new(model) });
     }
     let replica = Scene {
         id: format!("{}_{name}", scene.id),

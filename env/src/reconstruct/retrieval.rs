@@ -68,7 +68,11 @@ struct Placement {
 impl Placement {
     fn to_world(&self, x: &[Real; 4]) -> Isometry3Scaled {
         let [s, yaw, du, dv] = *x;
-        Isometry3Scaled { rz: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw), s, t: self.base + Vector3::new(du, dv, 0.0) }
+        Isometry3Scaled {
+            rz: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
+            s,
+            t: self.base + Vector3::new(du, dv, 0.0),
+        }
     }
 }
 
@@ -112,12 +116,13 @@ impl RetrievalDatabase {
         for (ei, e) in self.entries.iter().enumerate().filter(|(_, e)| e.category == category) {
             for r in axis_rotations() {
                 let rotated: Vec<Vector3> = e.mesh.vertices.iter().map(|p| r * p.coords).collect();
-                let (lo, hi) = rotated.iter().fold(
-                    (Vector3::repeat(Real::INFINITY), Vector3::repeat(Real::NEG_INFINITY)),
-                    |(lo, hi), v| (lo.inf(v), hi.sup(v)),
-                );
+                let (lo, hi) = rotated
+                    .iter()
+                    .fold((Vector3::repeat(Real::INFINITY), Vector3::repeat(Real::NEG_INFINITY)), |(lo, hi), v| {
+                        (lo.inf(v), hi.sup(v))
+                    });
                 let mdim = hi - lo;
-                if !(mdim.z > 0.0) {
+                if mdim.z.is_nan() || mdim.z <= 0.0 {
                     continue;
                 }
                 let s = cdim.z.max(1e-4) / mdim.z;
@@ -141,7 +146,7 @@ impl RetrievalDatabase {
             let e = &self.entries[ei];
             let place = Placement { rotation: r, anchor, base };
             let cost = |x: &[Real; 4]| -> Real {
-                if !(x[0] > 0.0) {
+                if x[0].is_nan() || x[0] <= 0.0 {
                     return Real::INFINITY;
                 }
                 let w = place.to_world(x);
@@ -157,7 +162,8 @@ impl RetrievalDatabase {
                     .sum();
                 (sum / sample.len() as Real).sqrt()
             };
-            let (x, rms) = nelder_mead(&cost, [s0, 0.0, 0.0, 0.0], [0.05 * s0, 0.4, 0.01, 0.01], self.params.iterations);
+            let (x, rms) =
+                nelder_mead(&cost, [s0, 0.0, 0.0, 0.0], [0.05 * s0, 0.4, 0.01, 0.01], self.params.iterations);
             if best.as_ref().is_none_or(|b| rms < b.0) {
                 best = Some((rms, ei, place, x));
             }
@@ -187,7 +193,8 @@ fn nelder_mead(f: &dyn Fn(&[Real; 4]) -> Real, x0: [Real; 4], step: [Real; 4], i
         x[i] += step[i];
         simplex.push((x, f(&x)));
     }
-    let combine = |a: &[Real; 4], b: &[Real; 4], t: Real| -> [Real; 4] { std::array::from_fn(|i| a[i] + t * (b[i] - a[i])) };
+    let combine =
+        |a: &[Real; 4], b: &[Real; 4], t: Real| -> [Real; 4] { std::array::from_fn(|i| a[i] + t * (b[i] - a[i])) };
     for _ in 0..iterations {
         simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
         let centroid: [Real; 4] = std::array::from_fn(|i| simplex[..4].iter().map(|s| s.0[i]).sum::<Real>() / 4.0);

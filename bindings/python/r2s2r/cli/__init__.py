@@ -9,12 +9,15 @@ from __future__ import annotations
 import argparse
 import sys
 
-from r2s2r.cli import bench, demo, objects, observe, scenes
+from r2s2r.cli import bench, demo, experiment, objects, observe, reconstruct, scenes, train
 
 VERBS = {
     "objects": objects,
     "scenes": scenes,
     "observe": observe,
+    "reconstruct": reconstruct,
+    "train": train,
+    "experiment": experiment,
     "bench": bench,
     "demo": demo,
 }

@@ -1,0 +1,55 @@
+"""``r2s2r reconstruct``: the digital replica of an observed scene (Algorithm 1)."""
+
+from __future__ import annotations
+
+import sys
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "reconstruct",
+        help="build the replica of an observed scene (ConvONet + MISE, retrieval, hull or ground truth)",
+        description="Fuses the observation's depth into per-object clouds (instance masks as segmentation), "
+        "removes outliers, reconstructs each object (normalize, occupancy model, MISE, isosurface), places it by "
+        "inverse normalization, decomposes it into convex pieces, and writes the replica in the scene format. "
+        "Observations do not record their scene, so --scene names it (for categories, materials and --method gt).",
+    )
+    p.add_argument("obs", help="an observation .npz from `r2s2r observe`")
+    p.add_argument("--scene", required=True, help="the observed scene's .json")
+    p.add_argument("--method", choices=["convonet", "retrieval", "gt", "hull"], default="convonet")
+    p.add_argument("--checkpoint", default=None, help="ConvONet checkpoint (default: scenes/models/convonet.pt)")
+    p.add_argument("--train-scenes", default=None, help="retrieval database: objects of these scenes")
+    p.add_argument("--per-category", type=int, default=8, help="retrieval database size without --train-scenes")
+    p.add_argument("--upsampling-steps", type=int, default=2, help="MISE refinements of 32³ (default 2: 128³)")
+    p.add_argument("--cache", default=None, help="convex decomposition cache directory")
+    p.add_argument("--seed", type=int, default=0, help="seed (reconstruction itself is deterministic; default 0)")
+    p.add_argument("--out", required=True, help="REPLICA.json to write (meshes go beside it, in meshes/)")
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    import os
+
+    from r2s2r import reconstruct
+
+    out_dir = os.path.dirname(os.path.abspath(args.out))
+    r = reconstruct.reconstruct(
+        args.scene,
+        out_dir,
+        method=args.method,
+        observation=args.obs,
+        checkpoint=args.checkpoint,
+        train_scenes=args.train_scenes,
+        per_category=args.per_category,
+        upsampling_steps=args.upsampling_steps,
+        cache_dir=args.cache,
+        seed=args.seed,
+    )
+    written = r["replica"]
+    if os.path.abspath(written) != os.path.abspath(args.out):
+        os.replace(written, args.out)
+    for note in r["notes"]:
+        print(f"warning: {note}", file=sys.stderr)
+    kept = sum(o["in_replica"] for o in r["objects"])
+    print(f"wrote {args.out}: {r['method']} replica of {r['scene']}, {kept}/{len(r['objects'])} objects")
+    return 0

@@ -1,0 +1,59 @@
+"""``r2s2r train``: train the learned models of the pipeline (ConvONet for reconstruction)."""
+
+from __future__ import annotations
+
+import json
+import os
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "train",
+        help="train a network (convonet: the occupancy model of reconstruction)",
+        description="convonet: observes every object of the train scenes with the sensing pipeline (same rig "
+        "and noise as reconstruction), normalizes each cloud by Algorithm 2, labels query points with the "
+        "ground-truth mesh, caches these samples, and trains the 3-plane ConvONet, keeping the best "
+        "validation IoU. The defaults reproduce the shipped scenes/models/convonet.pt.",
+    )
+    verbs = p.add_subparsers(dest="model", metavar="MODEL", required=True)
+    c = verbs.add_parser("convonet", help="the 3-plane ConvONet occupancy model")
+    c.add_argument("--scenes", default=None, help="train scenes (default: generate --count train scenes into the cache)")
+    c.add_argument("--count", type=int, default=40, help="train scenes to generate without --scenes (default 40)")
+    c.add_argument("--steps", type=int, default=1500, help="optimizer steps (default 1500)")
+    c.add_argument("--batch", type=int, default=16, help="objects per batch (default 16)")
+    c.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (default 1e-3)")
+    c.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
+    c.add_argument("--noise", choices=["none", "kinect", "gamma"], default="kinect", help="depth noise (default kinect)")
+    c.add_argument("--cache", default=None, help="cache directory (default ~/.cache/r2s2r/convonet)")
+    c.add_argument("--seed", type=int, default=0, help="seed of scenes, noise, split and weights (default 0)")
+    c.add_argument("--out", required=True, help="checkpoint to write (atomically)")
+    c.set_defaults(run=run_convonet)
+
+
+def run_convonet(args) -> int:
+    from r2s2r import reconstruct, scenes
+
+    reconstruct._agents()
+    from agents.convonet.train import TrainArgs, train
+
+    cache = args.cache or os.path.join(os.path.expanduser("~"), ".cache", "r2s2r", "convonet")
+    scene_dir = args.scenes
+    if scene_dir is None:
+        scene_dir = os.path.join(cache, f"train-scenes-{args.count}-{args.seed}")
+        if not os.path.isdir(scene_dir):
+            scenes.generate("train", args.count, args.seed, scene_dir)
+    r = train(
+        TrainArgs(
+            scenes=scene_dir,
+            out=args.out,
+            cache_dir=cache,
+            steps=args.steps,
+            batch=args.batch,
+            lr=args.lr,
+            noise=args.noise,
+            seed=args.seed,
+            threads=args.threads,
+        )
+    )
+    print(json.dumps(r))
+    return 0

@@ -1,0 +1,103 @@
+"""`r2s2r reconstruct`, `r2s2r experiment reconstruction` and `r2s2r.reconstruct`: replicas,
+training samples, inside tests, errors, and the shipped ConvONet against the hull baseline."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+
+import numpy as np
+import pytest
+import r2s2r as rr
+from conftest import r2s2r
+
+
+@pytest.fixture(scope="module")
+def scene_file(scene_dir) -> str:
+    return os.path.join(scene_dir, "test_0000.json")
+
+
+@pytest.fixture(scope="module")
+def obs_file(scene_file, tmp_path_factory) -> str:
+    out = tmp_path_factory.mktemp("obs") / "obs.npz"
+    rr.sensing.observe(scene_file, out, noise="kinect", seed=1)
+    return os.fspath(out)
+
+
+def test_reconstruct_cli_writes_a_replica_that_records_its_source(scene_file, obs_file, tmp_path):
+    out = tmp_path / "rep" / "hull.json"
+    os.makedirs(out.parent)
+    p = r2s2r("reconstruct", obs_file, "--scene", scene_file, "--method", "hull", "--out", os.fspath(out))
+    assert "hull replica of test_0000" in p.stdout
+    doc = json.loads(out.read_text())
+    assert doc["source"]["kind"] == "replica"
+    assert doc["source"]["scene"] == "test_0000" and doc["source"]["method"] == "hull"
+    replica = rr.scenes.describe(os.fspath(out))
+    assert len(replica["objects"]) == len(rr.scenes.describe(scene_file)["objects"])
+
+
+def test_ground_truth_replica_scores_perfectly(scene_file, obs_file, tmp_path):
+    r = rr.reconstruct.reconstruct(scene_file, tmp_path, method="gt", observation=obs_file, metrics_points=20_000)
+    assert r["method"] == "ground_truth"
+    for o in r["objects"]:
+        assert o["iou"] > 0.99 and o["chamfer_l1"] < 0.02
+
+
+def test_bad_arguments_are_reported_by_name(scene_file, obs_file, tmp_path):
+    with pytest.raises(ValueError, match="method"):
+        rr.reconstruct.reconstruct(scene_file, tmp_path, method="poisson")
+    with pytest.raises(FileNotFoundError, match="checkpoint"):
+        rr.reconstruct.reconstruct(scene_file, tmp_path, method="convonet", checkpoint=tmp_path / "none.pt")
+    p = r2s2r("reconstruct", os.fspath(tmp_path / "missing.npz"), "--scene", scene_file, "--out", "x.json", check=False)
+    assert p.returncode == 2 and "missing.npz" in p.stderr
+
+
+class Broken:
+    def encode(self, cloud):
+        assert cloud.dtype == np.float32 and cloud.shape[1] == 3
+        # Algorithm 2: the cloud is centred and its largest extent is 1.
+        assert np.allclose(cloud.max(0) + cloud.min(0), 0, atol=1e-5)
+        assert abs((cloud.max(0) - cloud.min(0)).max() - 1) < 1e-5
+
+    def decode(self, points):
+        raise RuntimeError("model exploded")
+
+
+def test_a_python_model_error_surfaces_as_itself(scene_file, obs_file, tmp_path):
+    with pytest.raises(RuntimeError, match="model exploded"):
+        rr.reconstruct.reconstruct(scene_file, tmp_path, method="convonet", observation=obs_file, model=Broken())
+
+
+def test_training_samples_are_normalized_and_labelled(scene_dir, tmp_path):
+    one = tmp_path / "one"
+    one.mkdir()
+    r2s2r("scenes", "generate", "--split", "train", "--count", "1", "--seed", "5", "--out", os.fspath(one / "s"))
+    d = rr.reconstruct.training_samples(one / "s", query_points=512, cloud_points=300)
+    s = len(d["categories"])
+    assert s >= 3
+    assert d["clouds"].shape == (s, 300, 3) and d["points"].shape == (s, 512, 3)
+    assert np.abs(d["clouds"]).max() <= 0.5 + 1e-5
+    occ = d["occupancy"]
+    assert occ.dtype == bool and 0.01 < occ.mean() < 0.9
+    # Near-surface queries (second half) are far more often inside than uniform ones are not.
+    assert occ[:, 256:].mean() > occ[:, :256].mean()
+
+
+def test_mesh_contains(scene_file):
+    mesh = os.path.join(os.path.dirname(scene_file), "meshes")
+    ply = sorted(f for f in os.listdir(mesh) if f.endswith(".ply") and not f.endswith(".parts.ply"))[0]
+    inside = rr.reconstruct.mesh_contains(os.path.join(mesh, ply), np.array([[0, 0, 0.02], [0, 0, 5.0]]))
+    assert inside.tolist() == [True, False]
+
+
+@pytest.mark.skipif(not rr.reconstruct.default_checkpoint().exists(), reason="no shipped ConvONet checkpoint")
+def test_shipped_convonet_beats_the_hull_on_test_objects(scene_dir, tmp_path):
+    out = tmp_path / "exp"
+    r2s2r(
+        "experiment", "reconstruction", "--scenes", scene_dir, "--methods", "convonet,hull",
+        "--metrics-points", "20000", "--pictures", "1", "--out", os.fspath(out),
+    )  # fmt: skip
+    rows = {(r["method"], r["category"]): r for r in csv.DictReader(open(out / "reconstruction.csv"))}
+    assert float(rows[("convonet", "all")]["iou"]) > float(rows[("hull", "all")]["iou"])
+    assert (out / "reconstruction.md").exists() and list(out.glob("*_convonet.png"))
