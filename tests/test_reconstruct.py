@@ -49,7 +49,8 @@ def test_bad_arguments_are_reported_by_name(scene_file, obs_file, tmp_path):
         rr.reconstruct.reconstruct(scene_file, tmp_path, method="poisson")
     with pytest.raises(FileNotFoundError, match="checkpoint"):
         rr.reconstruct.reconstruct(scene_file, tmp_path, method="convonet", checkpoint=tmp_path / "none.pt")
-    p = r2s2r("reconstruct", os.fspath(tmp_path / "missing.npz"), "--scene", scene_file, "--out", "x.json", check=False)
+    missing = os.fspath(tmp_path / "missing.npz")
+    p = r2s2r("reconstruct", missing, "--scene", scene_file, "--method", "hull", "--out", "x.json", check=False)
     assert p.returncode == 2 and "missing.npz" in p.stderr
 
 

@@ -20,7 +20,8 @@ AXES = {"xz": (0, 2), "xy": (0, 1), "yz": (1, 2)}
 
 @dataclass(frozen=True)
 class ConvONetConfig:
-    """Sizes of the network; the reference 3-plane model is hidden 32, c_dim 32, planes 64, UNet depth 4, 32 filters."""
+    """Sizes of the network; the reference 3-plane model is hidden 32, c_dim 32, planes 64, UNet depth 4,
+    32 filters, 3000 input points."""
 
     hidden: int = 32
     c_dim: int = 32
@@ -29,6 +30,7 @@ class ConvONetConfig:
     unet_filters: int = 16
     decoder_blocks: int = 5
     padding: float = 0.1
+    input_points: int = 1500
 
     def to_dict(self) -> dict:
         return asdict(self)

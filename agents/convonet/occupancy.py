@@ -30,6 +30,10 @@ class ConvONetOccupancy:
 
     @torch.no_grad()
     def encode(self, cloud: np.ndarray) -> None:
+        n = self.net.cfg.input_points
+        if len(cloud) > n:
+            # The network was trained on clouds of this size; a fixed generator keeps replicas reproducible.
+            cloud = cloud[np.random.default_rng(0).choice(len(cloud), n, replace=False)]
         self.planes = self.net.encoder(torch.from_numpy(np.ascontiguousarray(cloud, dtype=np.float32))[None])
 
     @torch.no_grad()

@@ -28,9 +28,9 @@ class TrainArgs:
     scenes: str
     out: str
     cache_dir: str
-    steps: int = 1500
-    batch: int = 16
-    query_points: int = 2048
+    steps: int = 1200
+    batch: int = 8
+    query_points: int = 1024
     lr: float = 1e-3
     val_every: int = 250
     val_fraction: float = 0.1
@@ -112,7 +112,9 @@ def train(args: TrainArgs) -> dict:
         q = torch.from_numpy(rng.integers(0, points.shape[1], size=(len(idx), args.query_points)))
         p = torch.gather(points[idx], 1, q.unsqueeze(-1).expand(-1, -1, 3))
         o = torch.gather(occ[idx], 1, q).float()
-        logits = net(p, clouds[idx])
+        ci = torch.from_numpy(rng.integers(0, clouds.shape[1], size=(len(idx), args.config.input_points)))
+        cl = torch.gather(clouds[idx], 1, ci.unsqueeze(-1).expand(-1, -1, 3))
+        logits = net(p, cl)
         loss = F.binary_cross_entropy_with_logits(logits, o, reduction="none").sum(-1).mean()
         opt.zero_grad()
         loss.backward()
@@ -144,5 +146,6 @@ def validate(net: ConvONet, clouds: torch.Tensor, points: torch.Tensor, occ: tor
     net.eval()
     out = []
     for i in range(0, clouds.shape[0], 16):
-        out.append(iou(net(points[i : i + 16], clouds[i : i + 16]), occ[i : i + 16]))
+        cl = clouds[i : i + 16, : net.cfg.input_points]
+        out.append(iou(net(points[i : i + 16], cl), occ[i : i + 16]))
     return float(torch.cat(out).mean())
