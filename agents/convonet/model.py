@@ -129,7 +129,11 @@ class UNet(nn.Module):
             c_in = c_out
         for i in range(depth - 1):
             c_out = outs[-2 - i]
-            self.up.append(nn.ModuleDict({"up": nn.ConvTranspose2d(c_in, c_out, 2, stride=2), "conv": _double_conv(2 * c_out, c_out)}))
+            self.up.append(
+                nn.ModuleDict(
+                    {"up": nn.ConvTranspose2d(c_in, c_out, 2, stride=2), "conv": _double_conv(2 * c_out, c_out)}
+                )
+            )
             c_in = c_out
         self.final = nn.Conv2d(c_in, channels, 1)
 
@@ -147,7 +151,9 @@ class UNet(nn.Module):
 
 
 def _double_conv(c_in: int, c_out: int) -> nn.Sequential:
-    return nn.Sequential(nn.Conv2d(c_in, c_out, 3, padding=1), nn.ReLU(), nn.Conv2d(c_out, c_out, 3, padding=1), nn.ReLU())
+    return nn.Sequential(
+        nn.Conv2d(c_in, c_out, 3, padding=1), nn.ReLU(), nn.Conv2d(c_out, c_out, 3, padding=1), nn.ReLU()
+    )
 
 
 class LocalDecoder(nn.Module):

@@ -28,11 +28,11 @@ class TrainArgs:
     scenes: str
     out: str
     cache_dir: str
-    steps: int = 1200
+    steps: int = 400
     batch: int = 8
     query_points: int = 1024
     lr: float = 1e-3
-    val_every: int = 250
+    val_every: int = 100
     val_fraction: float = 0.1
     noise: str = "kinect"
     seed: int = 0
@@ -54,7 +54,9 @@ def load_samples(args: TrainArgs) -> dict:
     if os.path.exists(path):
         with np.load(path) as z:
             return {k: z[k] for k in z.files}
-    d = reconstruct.training_samples(args.scenes, noise=args.noise, seed=args.seed, cloud_points=3000, query_points=4096)
+    d = reconstruct.training_samples(
+        args.scenes, noise=args.noise, seed=args.seed, cloud_points=3000, query_points=4096
+    )
     d["categories"] = np.array(d["categories"])
     os.makedirs(args.cache_dir, exist_ok=True)
     tmp = path + ".tmp.npz"
@@ -138,7 +140,13 @@ def train(args: TrainArgs) -> dict:
     tmp = args.out + ".tmp"
     torch.save(ckpt, tmp)
     os.replace(tmp, args.out)
-    return {"out": args.out, "val_iou": best["val_iou"], "step": best["step"], "samples": int(n), "seconds": time.time() - t0}
+    return {
+        "out": args.out,
+        "val_iou": best["val_iou"],
+        "step": best["step"],
+        "samples": int(n),
+        "seconds": time.time() - t0,
+    }
 
 
 @torch.no_grad()

@@ -1,7 +1,7 @@
 //! `r2s2r.reconstruct`: replicas from observations, ConvONet training samples, shape metrics.
 
 use std::path::PathBuf;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -64,6 +64,22 @@ impl OccupancyModel for PyModel {
             Vec::new()
         })
     }
+}
+
+/// Databases built in this process, by their source: building one builds every object's mesh.
+static DATABASES: Mutex<Vec<(DatabaseKey, Arc<RetrievalDatabase>)>> = Mutex::new(Vec::new());
+
+/// A database's source: train scenes, or the object set's train split, and objects per category.
+type DatabaseKey = (Option<PathBuf>, usize);
+
+fn cached_database(train_scenes: Option<PathBuf>, per_category: usize) -> Result<Arc<RetrievalDatabase>, Error> {
+    let key = (train_scenes, per_category);
+    if let Some((_, db)) = DATABASES.lock().unwrap().iter().find(|(k, _)| *k == key) {
+        return Ok(db.clone());
+    }
+    let db = Arc::new(database(key.0.clone(), key.1)?);
+    DATABASES.lock().unwrap().push((key, db.clone()));
+    Ok(db)
 }
 
 fn database(train_scenes: Option<PathBuf>, per_category: usize) -> Result<RetrievalDatabase, Error> {
@@ -170,7 +186,7 @@ pub fn reconstruct(
             "gt" => ShapeMethod::GroundTruth,
             "hull" => ShapeMethod::Hull,
             "retrieval" => {
-                db = database(train_scenes.clone(), per_category)?;
+                db = cached_database(train_scenes.clone(), per_category)?;
                 ShapeMethod::Retrieval(&db)
             }
             _ => ShapeMethod::Learned { name: "convonet".into(), model: py_model.as_mut().expect("checked") },

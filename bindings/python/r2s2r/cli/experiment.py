@@ -27,7 +27,9 @@ def add_parser(sub) -> None:
     r.add_argument("--train-scenes", default=None, help="retrieval database: objects of these scenes")
     r.add_argument("--per-category", type=int, default=8, help="retrieval database size without --train-scenes")
     r.add_argument("--metrics-points", type=int, default=100_000, help="samples per metric (default 100000)")
-    r.add_argument("--noise", choices=["none", "kinect", "gamma"], default="kinect", help="depth noise (default kinect)")
+    r.add_argument(
+        "--noise", choices=["none", "kinect", "gamma"], default="kinect", help="depth noise (default kinect)"
+    )
     r.add_argument("--pictures", type=int, default=3, help="scenes drawn beside their replicas (default 3)")
     r.add_argument("--seed", type=int, default=0, help="noise seed; scene k uses seed + k (default 0)")
     r.add_argument("--out", required=True, help="output directory")
@@ -54,9 +56,7 @@ def markdown(table: list[dict]) -> str:
     lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
     for r in table:
         lines.append(
-            f"| {r['method']} | {r['category']} | {r['n']} | "
-            + " | ".join(f"{r[k]:.4f}" for k in METRICS)
-            + " |"
+            f"| {r['method']} | {r['category']} | {r['n']} | " + " | ".join(f"{r[k]:.4f}" for k in METRICS) + " |"
         )
     return "\n".join(lines) + "\n"
 

@@ -17,13 +17,17 @@ def add_parser(sub) -> None:
     )
     verbs = p.add_subparsers(dest="model", metavar="MODEL", required=True)
     c = verbs.add_parser("convonet", help="the 3-plane ConvONet occupancy model")
-    c.add_argument("--scenes", default=None, help="train scenes (default: generate --count train scenes into the cache)")
+    c.add_argument(
+        "--scenes", default=None, help="train scenes (default: generate --count train scenes into the cache)"
+    )
     c.add_argument("--count", type=int, default=40, help="train scenes to generate without --scenes (default 40)")
-    c.add_argument("--steps", type=int, default=1200, help="optimizer steps (default 1200)")
+    c.add_argument("--steps", type=int, default=400, help="optimizer steps (default 400)")
     c.add_argument("--batch", type=int, default=8, help="objects per batch (default 8)")
     c.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (default 1e-3)")
     c.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
-    c.add_argument("--noise", choices=["none", "kinect", "gamma"], default="kinect", help="depth noise (default kinect)")
+    c.add_argument(
+        "--noise", choices=["none", "kinect", "gamma"], default="kinect", help="depth noise (default kinect)"
+    )
     c.add_argument("--cache", default=None, help="cache directory (default ~/.cache/r2s2r/convonet)")
     c.add_argument("--seed", type=int, default=0, help="seed of scenes, noise, split and weights (default 0)")
     c.add_argument("--out", required=True, help="checkpoint to write (atomically)")
