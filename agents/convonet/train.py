@@ -28,15 +28,15 @@ class TrainArgs:
     scenes: str
     out: str
     cache_dir: str
-    steps: int = 400
+    steps: int = 1000
     batch: int = 8
     query_points: int = 1024
     lr: float = 1e-3
-    val_every: int = 100
+    val_every: int = 250
     val_fraction: float = 0.1
     noise: str = "kinect"
     seed: int = 0
-    threads: int = 2
+    threads: int = 1
     config: ConvONetConfig = ConvONetConfig()
 
 

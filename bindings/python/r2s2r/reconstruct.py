@@ -39,8 +39,9 @@ def _agents():
     return occupancy
 
 
-def occupancy_model(checkpoint: str | os.PathLike | None = None, threads: int | None = None):
-    """The ConvONet of ``checkpoint`` (default: the shipped one) as an ``encode``/``decode`` model."""
+def occupancy_model(checkpoint: str | os.PathLike | None = None, threads: int | None = 1):
+    """The ConvONet of ``checkpoint`` (default: the shipped one) as an ``encode``/``decode`` model,
+    on ``threads`` torch threads (default 1: on shared cores more threads ran slower)."""
     occ = _agents()
     path = Path(checkpoint) if checkpoint is not None else default_checkpoint()
     if not path.exists():
