@@ -24,7 +24,9 @@ def add_parser(sub) -> None:
     c.add_argument("--steps", type=int, default=1000, help="optimizer steps (default 1000)")
     c.add_argument("--batch", type=int, default=8, help="objects per batch (default 8)")
     c.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (default 1e-3)")
-    c.add_argument("--threads", type=int, default=1, help="torch threads (default 1: on shared cores, 2 threads ran 10x slower)")
+    c.add_argument(
+        "--threads", type=int, default=1, help="torch threads (default 1: on shared cores, 2 threads ran 10x slower)"
+    )
     c.add_argument(
         "--noise", choices=["none", "kinect", "gamma"], default="kinect", help="depth noise (default kinect)"
     )
