@@ -7,6 +7,7 @@ use r2s2r_env::grasp::GraspError;
 use r2s2r_env::gripper::GripperError;
 use r2s2r_env::mesh::MeshError;
 use r2s2r_env::objects::ObjectError;
+use r2s2r_env::reconstruct::ReconstructError;
 use r2s2r_env::scene::SceneError;
 use r2s2r_env::sensing::SensingError;
 use r2s2r_env::sim::SimError;
@@ -37,6 +38,8 @@ pub enum Error {
     Grasp(GraspError),
     /// The Gymnasium env refused a parameter, an action or a call order.
     Env(EnvError),
+    /// An object or scene could not be reconstructed.
+    Reconstruct(ReconstructError),
     /// A bad argument from Python.
     Argument(String),
     /// Rust panicked: a bug, reported rather than crashing the interpreter.
@@ -78,6 +81,15 @@ impl From<GraspError> for Error {
         }
     }
 }
+impl From<ReconstructError> for Error {
+    fn from(e: ReconstructError) -> Self {
+        match e {
+            ReconstructError::Sensing(s) => Error::Sensing(s),
+            ReconstructError::Mesh(m) => Error::Mesh(m),
+            e => Error::Reconstruct(e),
+        }
+    }
+}
 impl From<GripperError> for Error {
     fn from(e: GripperError) -> Self {
         Error::Gripper(e)
@@ -108,6 +120,7 @@ impl From<Error> for PyErr {
             Error::Panic(m) => R2S2RError::new_err(format!("internal error (please report): {m}")),
             Error::Scene(SceneError::BadParameter { .. })
             | Error::Object(ObjectError::UnknownCategory(_))
+            | Error::Reconstruct(ReconstructError::BadParameter { .. })
             | Error::Sensing(SensingError::Parameter { .. } | SensingError::Intrinsics { .. }) => {
                 PyValueError::new_err(e_to_string(&e))
             }
@@ -144,6 +157,7 @@ fn e_to_string(e: &Error) -> String {
         Error::Gripper(x) => x.to_string(),
         Error::Grasp(x) => x.to_string(),
         Error::Env(x) => x.to_string(),
+        Error::Reconstruct(x) => x.to_string(),
         Error::Argument(x) | Error::Panic(x) => x.clone(),
     }
 }

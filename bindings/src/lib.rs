@@ -8,6 +8,7 @@ mod env;
 mod error;
 mod label;
 mod objects;
+mod reconstruct;
 mod scenes;
 mod sensing;
 mod sim;
@@ -21,6 +22,7 @@ fn _r2s2r(m: &Bound<'_, PyModule>) -> PyResult<()> {
     env::register(m)?;
     objects::register(m)?;
     scenes::register(m)?;
+    reconstruct::register(m)?;
     sensing::register(m)?;
     sim::register(m)?;
     Ok(())

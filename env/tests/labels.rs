@@ -142,7 +142,7 @@ fn a_replica_with_other_geometry_gets_other_labels_for_the_same_candidates() {
     let truth = lone_can(0.03);
     // The "reconstruction" of the can came out far too fat for the gripper.
     let mut replica = lone_can(0.05);
-    replica.source = SceneSource::Replica { scene: truth.id.clone(), method: "test".into() };
+    replica.source = SceneSource::Replica { scene: truth.id.clone(), method: "test".into(), notes: Vec::new() };
     let g = panda();
     let cfg = GraspConfig::default();
     let (wt, wr) = (GraspWorld::new(&truth, &g, &cfg).unwrap(), GraspWorld::new(&replica, &g, &cfg).unwrap());
@@ -158,7 +158,7 @@ fn a_replica_with_other_geometry_gets_other_labels_for_the_same_candidates() {
     assert_eq!(pos_r, 0, "the fat replica cannot be grasped at the thin can's width");
     // Where the geometry is the same, so are the labels: a replica that is an exact copy.
     let mut copy = truth.clone();
-    copy.source = SceneSource::Replica { scene: truth.id.clone(), method: "gt".into() };
+    copy.source = SceneSource::Replica { scene: truth.id.clone(), method: "gt".into(), notes: Vec::new() };
     let wc = GraspWorld::new(&copy, &g, &cfg).unwrap();
     let lc = Labels::from_reasons(&p, label_candidates(&wc, &cands, 0, &p, 2).unwrap());
     assert_eq!(lc.labels, lt.labels);

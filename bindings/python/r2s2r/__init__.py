@@ -9,6 +9,7 @@ Stages, each a module mirroring a command-line verb:
 - ``r2s2r.label``: grasp candidates labelled by noisy trials, one dataset per scene.
 - ``r2s2r.envs``: the Gymnasium envs; ``import r2s2r`` registers ``R2S2RGrasp`` (one grasp
   per episode) and ``R2S2RClutterRemoval`` (VGN/GIGA's clutter-removal protocol).
+- ``r2s2r.reconstruct``: replicas of observed scenes (ConvONet + MISE and the baselines).
 
 All work happens in the Rust core (``r2s2r._r2s2r``); these modules convert arguments and
 results. Errors arrive as ``ValueError`` (a bad argument), ``FileNotFoundError`` or
@@ -17,7 +18,7 @@ results. Errors arrive as ``ValueError`` (a bad argument), ``FileNotFoundError``
 
 import gymnasium as _gym
 
-from r2s2r import label, objects, scenes, sensing, sim
+from r2s2r import label, objects, reconstruct, scenes, sensing, sim
 from r2s2r._r2s2r import R2S2RError, __version__
 
 # Unversioned ids, so that gym.make("R2S2RGrasp") works as written and without a warning; the
@@ -32,4 +33,4 @@ for _id, _kwargs in (("R2S2RGrasp", {}), ("R2S2RClutterRemoval", {"clutter": Tru
             kwargs=_kwargs,
         )
 
-__all__ = ["R2S2RError", "__version__", "label", "objects", "scenes", "sensing", "sim"]
+__all__ = ["R2S2RError", "__version__", "label", "objects", "reconstruct", "scenes", "sensing", "sim"]

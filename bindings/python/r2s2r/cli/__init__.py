@@ -9,13 +9,16 @@ from __future__ import annotations
 import argparse
 import sys
 
-from r2s2r.cli import bench, demo, label, objects, observe, scenes
+from r2s2r.cli import bench, demo, experiment, label, objects, observe, reconstruct, scenes, train
 
 VERBS = {
     "objects": objects,
     "scenes": scenes,
     "observe": observe,
     "label": label,
+    "reconstruct": reconstruct,
+    "train": train,
+    "experiment": experiment,
     "bench": bench,
     "demo": demo,
 }
