@@ -1,12 +1,16 @@
 //! The objects' surfaces of a scene, for drawing contact points and casting rays through an
 //! object to its far side.
 
+use std::sync::Arc;
+
 use rand::Rng;
 use rapier3d::parry::query::{Ray, RayCast};
 use rapier3d::parry::shape::TriMesh as ParryMesh;
 
 use super::GraspError;
 use crate::math::{Isometry3, Point3, Real, Vector3, to_glam_point, to_glam_vector};
+use crate::mesh::AreaSampler;
+use crate::objects::ObjectModel;
 use crate::scene::Scene;
 
 /// A point on an object's surface with its outward unit normal, in the world frame.
@@ -22,11 +26,10 @@ pub struct SurfacePoint {
 
 struct Surface {
     pose: Isometry3,
+    model: Arc<ObjectModel>,
+    /// The mesh for ray casts, object frame.
     mesh: ParryMesh,
-    /// Outward unit normal of every triangle, object frame.
-    normals: Vec<Vector3>,
-    /// Cumulative triangle areas, for area-weighted draws.
-    cumulative: Vec<Real>,
+    area: AreaSampler,
 }
 
 /// Every object's surface in a scene, indexed for area-weighted point draws and ray casts.
@@ -49,25 +52,12 @@ impl ObjectSurfaces {
                 scene: scene.id.clone(),
                 reason: format!("object {i} ({}): its mesh has no usable triangles", o.model.id),
             };
-            let mut normals = Vec::with_capacity(m.triangles.len());
-            let mut areas = Vec::with_capacity(m.triangles.len());
-            let mut acc = 0.0;
-            for t in 0..m.triangles.len() {
-                let [a, b, c] = m.triangle(t);
-                let n = (b - a).cross(&(c - a));
-                let area = 0.5 * n.norm();
-                acc += area;
-                areas.push(acc);
-                normals.push(if area > 0.0 { n / (2.0 * area) } else { Vector3::z() });
-            }
+            let area = AreaSampler::new(m).ok_or_else(bad)?;
             let verts = m.vertices.iter().map(to_glam_point).collect();
             let mesh = ParryMesh::new(verts, m.triangles.clone()).map_err(|_| bad())?;
-            if acc <= 0.0 {
-                return Err(bad());
-            }
-            total += acc;
+            total += area.area();
             cumulative.push(total);
-            surfaces.push(Surface { pose: o.pose, mesh, normals, cumulative: areas });
+            surfaces.push(Surface { pose: o.pose, model: o.model.clone(), mesh, area });
         }
         if surfaces.is_empty() {
             return Err(GraspError::BadScene { scene: scene.id.clone(), reason: "it has no objects".into() });
@@ -94,15 +84,8 @@ impl ObjectSurfaces {
     /// A point drawn uniformly by area over object `object`'s surface.
     pub fn sample_on(&self, object: usize, rng: &mut impl Rng) -> SurfacePoint {
         let s = &self.surfaces[object];
-        let t = pick(&s.cumulative, rng);
-        let (mut u, mut v): (Real, Real) = (rng.random(), rng.random());
-        if u + v > 1.0 {
-            (u, v) = (1.0 - u, 1.0 - v);
-        }
-        let tri = s.mesh.triangle(t as u32);
-        let [a, b, c] = [tri.a, tri.b, tri.c].map(|p| Point3::new(p.x as Real, p.y as Real, p.z as Real));
-        let local = a + (b - a) * u + (c - a) * v;
-        SurfacePoint { object, point: s.pose * local, normal: s.pose.rotation * s.normals[t] }
+        let (local, normal) = s.area.sample(&s.model.mesh, rng);
+        SurfacePoint { object, point: s.pose * local, normal: s.pose.rotation * normal }
     }
 
     /// Where a ray leaving `from` (on object `object`'s surface) along `dir` into the object

@@ -9,7 +9,7 @@ pub use self::metrics::{MeshTopology, ShapeMetrics, ShapeMetricsParams};
 pub use self::obj::{read_obj, write_obj};
 pub use self::ply::{read_parts_ply, read_ply, write_parts_ply, write_ply};
 pub use self::repair::{RepairParams, RepairReport, repair_mesh, weld_vertices};
-pub use self::sample::sample_surface;
+pub use self::sample::{AreaSampler, sample_surface};
 pub use self::stl::{read_stl, write_stl};
 pub use self::tri_mesh::TriMesh;
 

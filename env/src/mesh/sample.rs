@@ -6,36 +6,53 @@ use rand_chacha::ChaCha8Rng;
 use super::TriMesh;
 use crate::math::{Point3, Real, Vector3};
 
-/// `count` points drawn uniformly by area on `mesh`, each with its triangle's unit normal.
-/// Deterministic for a given `seed`; empty when the mesh has no area.
-pub fn sample_surface(mesh: &TriMesh, count: usize, seed: u64) -> (Vec<Point3>, Vec<Vector3>) {
-    let mut cumulative = Vec::with_capacity(mesh.triangles.len());
-    let mut normals = Vec::with_capacity(mesh.triangles.len());
-    let mut total = 0.0;
-    for i in 0..mesh.triangles.len() {
-        let [a, b, c] = mesh.triangle(i);
-        let n = (b - a).cross(&(c - a));
-        let area = 0.5 * n.norm();
-        total += area;
-        cumulative.push(total);
-        normals.push(if area > 0.0 { n.normalize() } else { Vector3::z() });
+/// A mesh's triangles indexed by area, for drawing points uniformly on its surface. It keeps
+/// no reference to the mesh: pass the same mesh to [`AreaSampler::sample`].
+#[derive(Clone, Debug)]
+pub struct AreaSampler {
+    cumulative: Vec<Real>,
+    normals: Vec<Vector3>,
+}
+
+impl AreaSampler {
+    /// Indexes `mesh`; `None` when it has no area.
+    pub fn new(mesh: &TriMesh) -> Option<AreaSampler> {
+        let mut cumulative = Vec::with_capacity(mesh.triangles.len());
+        let mut normals = Vec::with_capacity(mesh.triangles.len());
+        let mut total = 0.0;
+        for i in 0..mesh.triangles.len() {
+            let [a, b, c] = mesh.triangle(i);
+            let n = (b - a).cross(&(c - a));
+            let area = 0.5 * n.norm();
+            total += area;
+            cumulative.push(total);
+            normals.push(if area > 0.0 { n.normalize() } else { Vector3::z() });
+        }
+        (total > 0.0).then_some(AreaSampler { cumulative, normals })
     }
-    if total.is_nan() || total <= 0.0 {
-        return (Vec::new(), Vec::new());
+
+    /// The mesh's surface area.
+    pub fn area(&self) -> Real {
+        self.cumulative[self.cumulative.len() - 1]
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut points = Vec::with_capacity(count);
-    let mut out_normals = Vec::with_capacity(count);
-    for _ in 0..count {
-        let r: Real = rng.random::<Real>() * total;
-        let i = cumulative.partition_point(|&c| c <= r).min(cumulative.len() - 1);
+
+    /// A point drawn uniformly by area on `mesh` (the one indexed), with its triangle's unit normal.
+    pub fn sample(&self, mesh: &TriMesh, rng: &mut impl Rng) -> (Point3, Vector3) {
+        let r: Real = rng.random::<Real>() * self.area();
+        let i = self.cumulative.partition_point(|&c| c <= r).min(self.cumulative.len() - 1);
         let [a, b, c] = mesh.triangle(i);
         let (u, v): (Real, Real) = (rng.random(), rng.random());
         let su = u.sqrt();
-        points.push(Point3::from(a.coords * (1.0 - su) + b.coords * (su * (1.0 - v)) + c.coords * (su * v)));
-        out_normals.push(normals[i]);
+        (Point3::from(a.coords * (1.0 - su) + b.coords * (su * (1.0 - v)) + c.coords * (su * v)), self.normals[i])
     }
-    (points, out_normals)
+}
+
+/// `count` points drawn uniformly by area on `mesh`, each with its triangle's unit normal.
+/// Deterministic for a given `seed`; empty when the mesh has no area.
+pub fn sample_surface(mesh: &TriMesh, count: usize, seed: u64) -> (Vec<Point3>, Vec<Vector3>) {
+    let Some(sampler) = AreaSampler::new(mesh) else { return (Vec::new(), Vec::new()) };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..count).map(|_| sampler.sample(mesh, &mut rng)).unzip()
 }
 
 #[cfg(test)]
