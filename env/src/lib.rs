@@ -23,6 +23,7 @@ pub mod mesh;
 pub mod objects;
 pub mod reconstruct;
 pub mod scene;
+pub mod seed;
 pub mod sensing;
 pub mod sim;
 

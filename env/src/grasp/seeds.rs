@@ -1,11 +1,8 @@
 //! Independent seeds for candidates and trials, derived from one run seed.
 
-/// SplitMix64's finaliser: a bijection on u64 that scatters nearby inputs.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+/// One SplitMix64 step: advance by the golden gamma, then scatter.
+fn mix(z: u64) -> u64 {
+    crate::seed::splitmix64(z.wrapping_add(0x9E37_79B9_7F4A_7C15))
 }
 
 /// The seed of stream `stream`, element `index`, of a run seeded with `seed`.

@@ -74,10 +74,7 @@ impl SceneParams {
 /// and of the order (or thread) they are generated in.
 pub fn scene_seed(seed: u64, index: u64) -> u64 {
     // SplitMix64 finaliser over the pair: cheap, well mixed, portable.
-    let mut z = seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(0x632B_E59B_D9B4_E019);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    crate::seed::splitmix64(seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(0x632B_E59B_D9B4_E019))
 }
 
 /// Samples a scene: draws 5-10 distinct objects from `pool`, places them upright at random

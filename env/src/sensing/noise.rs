@@ -93,10 +93,9 @@ pub(crate) fn gamma(rng: &mut impl Rng, shape: f64, scale: f64) -> f64 {
 
 /// A per-view seed derived from an observation seed (splitmix64), so views get unrelated noise.
 pub fn view_seed(seed: u64, view: usize) -> u64 {
-    let mut z = seed ^ (view as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(0x6A09_E667_F3BC_C909);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    crate::seed::splitmix64(
+        seed ^ (view as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(0x6A09_E667_F3BC_C909),
+    )
 }
 
 #[cfg(test)]
