@@ -113,12 +113,13 @@ def ten_object_scene(seed: int) -> str:
 
 def pybullet_trial_ms(path: str) -> float | None:
     """Median CPU ms per clutter trial of VGN's PyBullet configuration in a peers' results file."""
-    for line in open(path):
-        if not line.startswith("{"):
-            continue
-        r = json.loads(line)
-        if r.get("sim") == "pybullet" and "vgn" in r.get("config", "") and "variants" in r:
-            return r["variants"]["clutter"]["cpu_ms"]["median"]
+    with open(path) as lines:
+        for line in lines:
+            if not line.startswith("{"):
+                continue
+            r = json.loads(line)
+            if r.get("sim") == "pybullet" and "vgn" in r.get("config", "") and "variants" in r:
+                return r["variants"]["clutter"]["cpu_ms"]["median"]
     return None
 
 
