@@ -22,3 +22,16 @@ def scene_dir(tmp_path_factory) -> str:
     out = tmp_path_factory.mktemp("scenes") / "test"
     r2s2r("scenes", "generate", "--split", "test", "--count", "2", "--seed", "3", "--out", os.fspath(out))
     return os.fspath(out)
+
+
+SHIPPED_SCENE = os.path.join(os.path.dirname(__file__), "..", "scenes", "default", "test_0000.json")
+
+
+@pytest.fixture(scope="session")
+def small_labels(tmp_path_factory) -> str:
+    """Labels of the shipped scene test_0000 (ground truth, Panda): 200 candidates x 3 trials, seed 0."""
+    from r2s2r.label import label
+
+    out = tmp_path_factory.mktemp("labels") / "test_0000.npz"
+    label(SHIPPED_SCENE, out, candidates=200, trials=3, seed=0, progress=False)
+    return os.fspath(out)
