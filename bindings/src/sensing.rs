@@ -9,8 +9,8 @@ use pyo3::types::PyDict;
 use r2s2r_env::bench::{SensingBenchParams, bench_sensing as run_bench};
 use r2s2r_env::math::Point3;
 use r2s2r_env::sensing::{
-    Camera, CameraRig, GammaParams, KinectParams, NoiseModel, ObjectCloudParams, Observation, ObserveParams,
-    PointCloud, TsdfParams, estimate_normals as normals, observe_scene, remove_radius_outliers,
+    Camera, CameraRig, GammaParams, GraspMark, KinectParams, NoiseModel, ObjectCloudParams, Observation, ObserveParams,
+    PointCloud, TsdfParams, estimate_normals as normals, grasp_picture, observe_scene, remove_radius_outliers,
     remove_statistical_outliers, scene_picture, write_png,
 };
 
@@ -141,6 +141,61 @@ pub fn show_scene(py: Python<'_>, scene: PathBuf, out: PathBuf, width: usize, he
     run(py, move || {
         let s = r2s2r_env::scene::load_scene(&scene)?;
         let img = scene_picture(&s, width, height)?;
+        write_png(&out, &img)?;
+        Ok(())
+    })
+}
+
+/// Draws a scene (as `show_scene`) with grasps over it as gripper outlines, coloured from red
+/// (score 0) to green (score 1), into a PNG, atomically.
+///
+/// Args:
+///     scene: a scene `.json` file.
+///     out: the `.png` to write.
+///     poses: (G, 4, 4) grasp frames (origin at the TCP, z approach, x closing).
+///     widths: (G,) openings, m.
+///     scores: (G,) in 0-1.
+///     finger_depth: the fingers' length along the approach, m.
+#[pyfunction]
+#[pyo3(signature = (scene, out, poses, widths, scores, finger_depth=0.05, width=480, height=360))]
+#[allow(clippy::too_many_arguments)]
+pub fn show_grasps(
+    py: Python<'_>,
+    scene: PathBuf,
+    out: PathBuf,
+    poses: PyReadonlyArray3<f64>,
+    widths: Vec<f64>,
+    scores: Vec<f64>,
+    finger_depth: f64,
+    width: usize,
+    height: usize,
+) -> PyResult<()> {
+    if width < 16 || height < 16 || width > 4096 || height > 4096 {
+        return Err(Error::Argument(format!("width, height: values {width}, {height} must be within 16-4096")).into());
+    }
+    let p = poses.as_array();
+    let g = p.shape()[0];
+    if p.shape()[1..] != [4, 4] || widths.len() != g || scores.len() != g {
+        return Err(Error::Argument(format!(
+            "poses, widths, scores: shapes {:?}, ({},), ({},) do not agree (expected (G, 4, 4), (G,), (G,))",
+            p.shape(),
+            widths.len(),
+            scores.len()
+        ))
+        .into());
+    }
+    let mut marks = Vec::with_capacity(g);
+    for i in 0..g {
+        let m: Vec<f64> = p.slice(numpy::ndarray::s![i, .., ..]).iter().copied().collect();
+        let grasp = r2s2r_env::sim::Grasp::from_row_major(&m, widths[i])
+            .map_err(|e| Error::Argument(format!("poses[{i}]: {e}")))?;
+        let t = scores[i].clamp(0.0, 1.0);
+        let colour = [(255.0 * (1.0 - t)) as u8, (200.0 * t) as u8, 40];
+        marks.push(GraspMark { pose: grasp.pose, width: widths[i], colour });
+    }
+    run(py, move || {
+        let s = r2s2r_env::scene::load_scene(&scene)?;
+        let img = grasp_picture(&s, &marks, finger_depth, width, height)?;
         write_png(&out, &img)?;
         Ok(())
     })
@@ -427,5 +482,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(observe, m)?)?;
     m.add_function(wrap_pyfunction!(load_observation, m)?)?;
     m.add_function(wrap_pyfunction!(show_scene, m)?)?;
+    m.add_function(wrap_pyfunction!(show_grasps, m)?)?;
     Ok(())
 }

@@ -55,6 +55,27 @@ def show(scene: str | os.PathLike, out: str | os.PathLike, *, width: int = 480, 
     _r2s2r.show_scene(os.fspath(scene), os.fspath(out), int(width), int(height))
 
 
+def show_grasps(
+    scene: str | os.PathLike,
+    out: str | os.PathLike,
+    poses,
+    widths,
+    scores=None,
+    *,
+    finger_depth: float = 0.05,
+    width: int = 480,
+    height: int = 360,
+) -> None:
+    """Draw ``scene`` as :func:`show` does with grasps over it: ``poses`` (G, 4, 4) grasp frames,
+    ``widths`` (G,) m, ``scores`` (G,) in 0-1 (red 0 to green 1; default all 1), into the PNG ``out``."""
+    p = np.ascontiguousarray(np.asarray(poses, dtype=np.float64).reshape(-1, 4, 4))
+    w = np.asarray(widths, dtype=np.float64).ravel()
+    s = np.ones(len(w)) if scores is None else np.asarray(scores, dtype=np.float64).ravel()
+    _r2s2r.show_grasps(
+        os.fspath(scene), os.fspath(out), p, w.tolist(), s.tolist(), float(finger_depth), int(width), int(height)
+    )
+
+
 def _views(observation, intrinsics=None, extrinsics=None):
     """(depth float32 (K,H,W), masks uint16 (K,H,W) or None, K (K,3,3), T (K,4,4)) from an
     observation dict, an ``.npz`` path, or depth arrays plus cameras."""

@@ -32,6 +32,10 @@ pub struct CandidateParams {
     pub min_width: Real,
     /// Contacts lower than this above the table are skipped: no finger reaches them (default 0.003 m).
     pub min_contact_height: Real,
+    /// Slot `i` samples only object `i % objects` (default true), as ACRONYM gives every object
+    /// the same number of grasps; false draws contacts by area over the whole scene, which
+    /// hands most slots to the objects with the most surface (a mug's inner wall).
+    pub per_object: bool,
 }
 
 impl Default for CandidateParams {
@@ -44,6 +48,7 @@ impl Default for CandidateParams {
             max_attempts: 200,
             min_width: 0.002,
             min_contact_height: 0.003,
+            per_object: true,
         }
     }
 }
@@ -88,15 +93,27 @@ pub fn sample_candidates(
     params.validate()?;
     let max_width = world.gripper().manifest.max_width;
     let finger_depth = world.gripper().finger_depth();
+    if surfaces.is_empty() {
+        return Ok(Vec::new());
+    }
     Ok((0..count)
         .into_par_iter()
         .filter_map(|i| {
             let mut rng = ChaCha8Rng::seed_from_u64(candidate_seed(seed, i));
             let kind = params.samplers[i % params.samplers.len()];
-            (0..params.max_attempts).find_map(|_| match kind {
-                SamplerKind::Antipodal => antipodal(world, surfaces, params, max_width, &mut rng),
-                SamplerKind::Vgn => vgn_style(surfaces, params, max_width, finger_depth, &mut rng)
-                    .filter(|c| !world.collides(&c.grasp())),
+            // Objects cycle slowest, so that with several samplers each object gets each of them.
+            let object = params.per_object.then(|| (i / params.samplers.len()) % surfaces.len());
+            (0..params.max_attempts).find_map(|_| {
+                let p = match object {
+                    Some(o) => surfaces.sample_on(o, &mut rng),
+                    None => surfaces.sample(&mut rng),
+                };
+                match kind {
+                    SamplerKind::Antipodal => antipodal(world, surfaces, params, max_width, p, &mut rng),
+                    SamplerKind::Vgn => {
+                        vgn_style(params, max_width, finger_depth, p, &mut rng).filter(|c| !world.collides(&c.grasp()))
+                    }
+                }
             })
         })
         .collect())
@@ -109,9 +126,9 @@ fn antipodal(
     surfaces: &ObjectSurfaces,
     params: &CandidateParams,
     max_width: Real,
+    p1: SurfacePoint,
     rng: &mut ChaCha8Rng,
 ) -> Option<Candidate> {
-    let p1 = surfaces.sample(rng);
     if p1.point.z < params.min_contact_height {
         return None;
     }
@@ -146,13 +163,13 @@ fn antipodal(
 /// U(−0.1, 1.1)·finger depth, approached along the anti-normal at one of `yaw_steps` yaws,
 /// fully open.
 fn vgn_style(
-    surfaces: &ObjectSurfaces,
     params: &CandidateParams,
     max_width: Real,
     finger_depth: Real,
+    p: SurfacePoint,
     rng: &mut ChaCha8Rng,
 ) -> Option<Candidate> {
-    let SurfacePoint { object, point, normal } = surfaces.sample(rng);
+    let SurfacePoint { object, point, normal } = p;
     if normal.z <= -0.1 || point.z < params.min_contact_height {
         return None;
     }

@@ -20,7 +20,7 @@ pub use self::observation::{
     OBSERVATION_FORMAT_VERSION, ObjectCloudParams, Observation, ObserveParams, check_camera, observe_scene,
 };
 pub use self::outliers::{mean_neighbor_distances, remove_radius_outliers, remove_statistical_outliers};
-pub use self::picture::scene_picture;
+pub use self::picture::{GraspMark, grasp_picture, scene_picture};
 pub use self::point_cloud::{PointCloud, back_project, fuse_views, split_by_instance};
 pub use self::render::{
     BACKGROUND_ID, DepthView, MAX_DEPTH, MIN_DEPTH, Renderer, TABLE_ID, TABLE_THICKNESS, instance_colour,

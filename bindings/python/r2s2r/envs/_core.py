@@ -135,6 +135,14 @@ def action_rows(action, num_envs: int) -> np.ndarray:
     return np.ascontiguousarray(a)
 
 
+def grasp_action(core, pose, width: float) -> np.ndarray:
+    """The action of a grasp: ``pose`` a 4x4 matrix (m; z = approach, x = closing), ``width`` m."""
+    m = np.asarray(pose, dtype=np.float64)
+    if m.shape != (4, 4):
+        raise ValueError(f"pose: expected a 4x4 matrix, got shape {m.shape}")
+    return np.asarray(core.grasp_to_action(m.ravel().tolist(), float(width)), dtype=np.float32)
+
+
 def reset_options(options: dict | None) -> dict:
     """Reset options for the core: scene_index, scene_id, variant, target."""
     options = dict(options or {})

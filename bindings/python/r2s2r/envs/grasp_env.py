@@ -152,7 +152,4 @@ class R2S2RGraspEnv(gym.Env):
 
     def grasp_to_action(self, pose, width: float) -> np.ndarray:
         """The action of a grasp: ``pose`` a 4x4 matrix (m; z = approach, x = closing), ``width`` m."""
-        m = np.asarray(pose, dtype=np.float64)
-        if m.shape != (4, 4):
-            raise ValueError(f"pose: expected a 4x4 matrix, got shape {m.shape}")
-        return np.asarray(self._core.grasp_to_action(m.ravel().tolist(), float(width)), dtype=np.float32)
+        return _core.grasp_action(self._core, pose, width)

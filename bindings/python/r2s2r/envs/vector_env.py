@@ -109,6 +109,10 @@ class R2S2RGraspVectorEnv(VectorEnv):
             return tuple(self._core.render_depth(i) for i in range(self.num_envs))
         return None
 
+    def grasp_to_action(self, pose, width: float) -> np.ndarray:
+        """The action of a grasp: ``pose`` a 4x4 matrix (m; z = approach, x = closing), ``width`` m."""
+        return _core.grasp_action(self._core, pose, width)
+
     def _draw(self, idx) -> list[int]:
         return [int(self._rngs[i].integers(0, 2**63)) for i in idx]
 
