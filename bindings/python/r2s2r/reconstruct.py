@@ -29,11 +29,16 @@ def default_checkpoint() -> Path:
     return repo_root() / "scenes" / "models" / "convonet.pt"
 
 
-def _agents():
+def import_agents():
+    """Make the checkout's ``agents`` package (the torch side) importable."""
     try:
         import agents  # noqa: F401
     except ImportError:
         sys.path.insert(0, str(repo_root()))
+
+
+def _agents():
+    import_agents()
     import agents.convonet.occupancy as occupancy
 
     return occupancy

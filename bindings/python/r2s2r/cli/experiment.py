@@ -1,4 +1,5 @@
-"""``r2s2r experiment``: the paper's experiments (reconstruction quality)."""
+"""``r2s2r experiment``: the paper's experiments. ``reconstruction`` lives here; the grasping
+experiments are ``agents/experiments/`` (one module each), and this layer only parses."""
 
 from __future__ import annotations
 
@@ -15,7 +16,8 @@ def add_parser(sub) -> None:
     p = sub.add_parser(
         "experiment",
         help="run one of the paper's experiments",
-        description="reconstruction: replicas of every test scene by each method, scored per object against "
+        description="The paper's questions, answered with this implementation. reconstruction: replicas of every "
+        "test scene by each method, scored per object against "
         "the ground-truth meshes by ConvONet's protocol (Chamfer-L1 and F-score at 1% in units of the object's "
         "largest extent, volumetric IoU on uniform points, normal consistency).",
     )
@@ -34,6 +36,78 @@ def add_parser(sub) -> None:
     r.add_argument("--seed", type=int, default=0, help="noise seed; scene k uses seed + k (default 0)")
     r.add_argument("--out", required=True, help="output directory")
     r.set_defaults(run=run_reconstruction)
+    for name, (help_text, description) in GRASPING.items():
+        g = verbs.add_parser(name, help=help_text, description=description)
+        g.add_argument("--quick", action="store_true", help="the CI size: one scene, tiny labels and training")
+        g.add_argument(
+            "--scenes",
+            default=None,
+            help="test scenes (default: the shipped scenes/default; generalization at full size generates 30)",
+        )
+        g.add_argument("--work", default=None, help="stage cache shared between runs (default OUT/work)")
+        g.add_argument("--seed", type=int, default=0, help="seed of every stage (default 0)")
+        g.add_argument("--out", required=True, help="output directory: NAME.csv, NAME.md, NAME.png")
+        g.set_defaults(run=run_grasping, experiment=name)
+
+
+#: The grasping experiments: name -> (help, description); the code is agents/experiments/.
+GRASPING = {
+    "baselines": (
+        "CGN and VGN trained on ground truth, ConvONet and retrieval replicas (Tables I, II)",
+        "For each test scene and each of gt, convonet and retrieval: build the replica, label it, train CGN and "
+        "VGN on its labels (one model per scene), and score each in the original scene. Also executes the "
+        "labels themselves. Full: 5 scenes x 3 seeds, 1000 candidates x 5 trials, about 3 h on 2 cores.",
+    ),
+    "labelling": (
+        "mean-success labels against one-trial labels (Table IV)",
+        "CGN trained on ConvONet-replica labels from K=5 trials (positive at mean >= 0.7) and from one trial. "
+        "Full: about 1 h on 2 cores.",
+    ),
+    "vgn-negatives": (
+        "VGN with and without negatives for unannotated voxels (Table V)",
+        "VGN trained on ground-truth-scene labels with the all-voxel loss (unannotated voxels negative) and "
+        "with the sparse loss. Full: about 40 min on 2 cores.",
+    ),
+    "categories": (
+        "success per object category, VGN on ConvONet replicas (Table III)",
+        "VGN trained per scene on ConvONet-replica labels, success split by category. Full: about 40 min.",
+    ),
+    "generalization": (
+        "CGN trained on 5, 10, 20, 29 held-out replicas, and rearranged scenes (Fig. 6)",
+        "CGN trained on N other scenes' replicas (test scene held out), on the test scene's own replica, and that "
+        "model in the rearranged scene. Full: 30 generated scenes, about 5 h on 2 cores (labelling dominates).",
+    ),
+    "gripper-transfer": (
+        "Panda labels against xArm labels, both executed with the xArm (Table VI)",
+        "CGN trained on ConvONet-replica labels made with the Panda hand and with the xArm gripper, both "
+        "scored with the xArm gripper. Full: about 1 h on 2 cores.",
+    ),
+}
+
+
+def run_grasping(args) -> int:
+    from r2s2r import scenes
+    from r2s2r.cli.demo import shipped_scenes
+    from r2s2r.reconstruct import import_agents
+
+    import_agents()
+    from agents.experiments import EXPERIMENTS
+    from agents.experiments.common import context
+
+    module = EXPERIMENTS[args.experiment]
+    if args.scenes is None:
+        args.scenes = shipped_scenes()
+        need = getattr(module, "scenes_needed", lambda quick: 0)(args.quick)
+        if need > len([f for f in os.listdir(args.scenes) if f.endswith(".json")]):
+            work = args.work or os.path.join(args.out, "work")
+            args.scenes = os.path.join(work, f"scenes-test-{need}-{args.seed}")
+            if not os.path.isdir(args.scenes):
+                scenes.generate("test", need, args.seed, args.scenes)
+    ctx = context(args.experiment, args)
+    agg = module.run(ctx)
+    with open(os.path.join(args.out, f"{args.experiment}.md")) as f:
+        print(f.read(), end="")
+    return 0 if agg else 1
 
 
 def aggregate(rows: list[dict]) -> list[dict]:

@@ -1,0 +1,183 @@
+"""What every experiment shares: its size (quick or full), one cell of the loop (replica ->
+labels -> trained network -> evaluation), and the writing of NAME.csv, NAME.md and plots."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass, field, replace
+
+from agents import evaluate as ev
+from agents import pipeline
+from agents.report import markdown_table, pm, write_atomic, write_csv
+
+
+@dataclass
+class Size:
+    """How big an experiment runs. ``quick`` is sized for CI; ``full`` is the documented setting."""
+
+    scenes: int
+    seeds: int
+    candidates: int
+    trials: int
+    cgn_steps: int
+    vgn_steps: int
+    grasps_per_object: int
+    #: Training-set sizes of the generalization experiment (replicas of other scenes).
+    train_sizes: list[int] = field(default_factory=list)
+
+
+QUICK = Size(
+    scenes=1, seeds=1, candidates=96, trials=3, cgn_steps=10, vgn_steps=6, grasps_per_object=1, train_sizes=[1, 2]
+)
+FULL = Size(
+    scenes=5,
+    seeds=3,
+    candidates=1000,
+    trials=5,
+    cgn_steps=1500,
+    vgn_steps=600,
+    grasps_per_object=2,
+    train_sizes=[5, 10, 20, 29],
+)
+
+
+@dataclass
+class Context:
+    """An experiment's run: its size, scene set, work directory (the stage cache) and output."""
+
+    name: str
+    size: Size
+    scenes: str
+    out: str
+    work: pipeline.Work
+    seed: int = 0
+    scene_ids: list[str] = field(default_factory=list)
+    started: float = field(default_factory=time.perf_counter)
+
+    def scene(self, sid: str) -> str:
+        """The path of scene ``sid``."""
+        return os.path.join(self.scenes, f"{sid}.json")
+
+    def label_settings(self, **kw) -> pipeline.LabelSettings:
+        """The size's label settings, with overrides (``trials``, ``gripper``, ...)."""
+        base = pipeline.LabelSettings(candidates=self.size.candidates, trials=self.size.trials, seed=self.seed)
+        return replace(base, **kw)
+
+    def steps(self, network: str) -> int:
+        """Training steps of ``network`` at this size."""
+        return self.size.cgn_steps if network == "cgn" else self.size.vgn_steps
+
+    def eval_args(self, scene_ids: list[str], variant: str = "original", gripper: str = "panda") -> ev.EvalArgs:
+        """Evaluation of ``scene_ids`` at this size."""
+        return ev.EvalArgs(
+            scenes=self.scenes,
+            scene_ids=scene_ids,
+            variant=variant,
+            gripper=gripper,
+            seeds=[self.seed + k for k in range(self.size.seeds)],
+            grasps_per_object=self.size.grasps_per_object,
+            progress=False,
+        )
+
+    def say(self, msg: str) -> None:
+        """A progress line on stderr, with the elapsed time."""
+        print(f"[{self.name} {time.perf_counter() - self.started:6.0f} s] {msg}", file=sys.stderr, flush=True)
+
+
+def context(name: str, args) -> Context:
+    """The context of an ``r2s2r experiment NAME`` invocation."""
+    size = QUICK if args.quick else FULL
+    scenes = args.scenes
+    ids = sorted(os.path.splitext(f)[0] for f in os.listdir(scenes) if f.endswith(".json"))
+    if not ids:
+        raise FileNotFoundError(f"--scenes: {scenes} holds no scene .json files")
+    os.makedirs(args.out, exist_ok=True)
+    work = pipeline.Work(args.work or os.path.join(args.out, "work"), progress=False)
+    return Context(name, size, scenes, args.out, work, seed=args.seed, scene_ids=ids)
+
+
+def train_and_evaluate(
+    ctx: Context,
+    network: str,
+    label_files: list[str],
+    scene_ids: list[str],
+    *,
+    variant: str = "original",
+    gripper: str = "panda",
+    steps: int | None = None,
+    **train_args,
+) -> list[dict]:
+    """Trains ``network`` on ``label_files`` and scores it in ``scene_ids``; evaluation rows."""
+    ck = pipeline.train(ctx.work, network, label_files, steps=steps or ctx.steps(network), seed=ctx.seed, **train_args)
+    policy = pipeline.policy(network, ck)
+    return ev.evaluate(policy, ctx.eval_args(scene_ids, variant, gripper))
+
+
+def aggregate(rows: list[dict], keys: list[str]) -> list[dict]:
+    """Mean and std of the per-episode success over the rows of each condition ``keys``."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault(tuple(r[k] for k in keys), []).append(r)
+    out = []
+    for cond, rs in groups.items():
+        per_episode = ev.success_by_scene(rs).values()
+        m, s = ev.mean_std(per_episode)
+        out.append(
+            {
+                **dict(zip(keys, cond, strict=True)),
+                "success_mean": m,
+                "success_std": s,
+                "episodes": len(per_episode),
+                "attempts": len(rs),
+            }
+        )
+    return out
+
+
+def finish(ctx: Context, rows: list[dict], keys: list[str], table, notes: list[str]) -> list[dict]:
+    """Writes NAME_attempts.csv (every attempt), NAME.csv (per condition, mean and std over
+    episodes) and NAME.md, whose table ``table(agg)`` builds from the per-condition rows."""
+    if not rows:
+        raise ValueError(f"{ctx.name}: no grasp attempts were made (no scenes or no visible objects)")
+    write_csv(os.path.join(ctx.out, f"{ctx.name}_attempts.csv"), rows)
+    agg = aggregate(rows, keys)
+    write_csv(os.path.join(ctx.out, f"{ctx.name}.csv"), agg)
+    size = "quick" if ctx.size is QUICK else "full"
+    md = [f"# Experiment `{ctx.name}` ({size})", "", table(agg), ""]
+    md += [
+        f"Scenes: {', '.join(sorted({r['scene'] for r in rows}))} of `{ctx.scenes}`; "
+        f"{ctx.size.seeds} evaluation seed(s); mean (std) over episodes (scene x seed). "
+        f"Labels: {ctx.size.candidates} candidates x {ctx.size.trials} trials; "
+        f"CGN {ctx.size.cgn_steps} and VGN {ctx.size.vgn_steps} training steps. "
+        f"Wall time {time.perf_counter() - ctx.started:.0f} s.",
+        "",
+    ]
+    md += [f"- {n}" for n in notes]
+    write_atomic(os.path.join(ctx.out, f"{ctx.name}.md"), "\n".join(md) + "\n")
+    ctx.say(f"wrote {ctx.name}.csv, {ctx.name}.md")
+    return agg
+
+
+def cell(agg: list[dict], **cond) -> tuple[float, float]:
+    """(mean, std) of the aggregated condition ``cond``; NaN when absent."""
+    for r in agg:
+        if all(r.get(k) == v for k, v in cond.items()):
+            return r["success_mean"], r["success_std"]
+    return float("nan"), float("nan")
+
+
+__all__ = [
+    "FULL",
+    "QUICK",
+    "Context",
+    "Size",
+    "aggregate",
+    "cell",
+    "context",
+    "finish",
+    "markdown_table",
+    "pm",
+    "train_and_evaluate",
+]

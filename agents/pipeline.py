@@ -1,0 +1,162 @@
+"""The Real2Sim2Real loop as cached stages: replica, labels, trained network, policy.
+
+Every stage writes its result under a work directory at a path named by the hash of its
+inputs (file bytes and settings), so a rerun, or a second experiment that needs the same
+replica or labels, reuses it instead of recomputing. Results appear whole or not at all: the
+stages below write atomically.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import asdict, dataclass, field
+
+#: Replica methods: ``gt`` labels the original scene itself (the paper's ground-truth baseline).
+METHODS = ("gt", "convonet", "retrieval", "hull")
+
+
+def content_key(*parts) -> str:
+    """A short hash of file contents (paths that exist) and JSON-able settings."""
+    h = hashlib.sha256()
+    for p in parts:
+        if isinstance(p, str | os.PathLike) and os.path.isfile(p):
+            with open(p, "rb") as f:
+                h.update(f.read())
+        else:
+            h.update(json.dumps(p, sort_keys=True, default=str).encode())
+    return h.hexdigest()[:16]
+
+
+@dataclass
+class LabelSettings:
+    """How a replica is labelled (the paper: K noisy trials, positive at mean success >= 0.7)."""
+
+    candidates: int = 1000
+    trials: int = 5
+    threshold: float = 0.7
+    gripper: str = "panda"
+    seed: int = 0
+
+
+@dataclass
+class Work:
+    """A work directory and the shared objects the stages reuse (the ConvONet model)."""
+
+    root: str
+    checkpoint: str | None = None
+    progress: bool = True
+    _model: object = field(default=None, repr=False)
+
+    def path(self, *parts: str) -> str:
+        """A path under the work directory, its folder created."""
+        p = os.path.join(self.root, *parts)
+        os.makedirs(os.path.dirname(p), exist_ok=True)
+        return p
+
+    def model(self):
+        """The ConvONet occupancy model, loaded once."""
+        if self._model is None:
+            from r2s2r import reconstruct
+
+            self._model = reconstruct.occupancy_model(self.checkpoint)
+        return self._model
+
+
+def replica(work: Work, scene: str, method: str, seed: int = 0, train_scenes: str | None = None) -> str:
+    """The replica of ``scene`` by ``method`` (a scene JSON path); ``gt`` is the scene itself."""
+    from r2s2r import reconstruct
+
+    if method not in METHODS:
+        raise ValueError(f"method: unknown value {method!r} (expected one of {', '.join(METHODS)})")
+    if method == "gt":
+        return scene
+    key = content_key(scene, method, seed, train_scenes, work.checkpoint if method == "convonet" else None)
+    name = os.path.splitext(os.path.basename(scene))[0]
+    folder = work.path("replicas", method, f"{name}-{key}", "")
+    done = os.path.join(folder, "replica.json")
+    if not os.path.exists(done):
+        r = reconstruct.reconstruct(
+            scene,
+            folder,
+            method=method,
+            model=work.model() if method == "convonet" else None,
+            train_scenes=train_scenes,
+            cache_dir=work.path("cache", ""),
+            seed=seed,
+        )
+        tmp = done + ".tmp"
+        with open(tmp, "w") as f:
+            json.dump({"replica": os.path.relpath(r["replica"], folder), "notes": r["notes"]}, f)
+        os.replace(tmp, done)
+    with open(done) as f:
+        return os.path.join(folder, json.load(f)["replica"])
+
+
+def labels(work: Work, scene: str, settings: LabelSettings) -> str:
+    """The label file of ``scene`` (a scene or replica JSON) under ``settings``."""
+    from r2s2r.label import label
+
+    key = content_key(scene, asdict(settings))
+    name = os.path.splitext(os.path.basename(scene))[0]
+    out = work.path("labels", f"{name}-{key}.npz")
+    if not os.path.exists(out):
+        label(
+            scene,
+            out,
+            gripper=settings.gripper,
+            seed=settings.seed,
+            progress=work.progress,
+            candidates=settings.candidates,
+            trials=settings.trials,
+            threshold=settings.threshold,
+        )
+    return out
+
+
+def train(work: Work, network: str, label_files: list[str], **train_args) -> str:
+    """A checkpoint of ``network`` (``cgn`` or ``vgn``) trained on ``label_files``."""
+    trainer = _trainer(network)
+    key = content_key(*sorted(label_files), network, train_args)
+    out = work.path("checkpoints", f"{network}-{key}.pt")
+    if not os.path.exists(out):
+        trainer.train(trainer.TrainArgs(labels=list(label_files), out=out, **train_args))
+    return out
+
+
+def policy(network: str, checkpoint: str, **predict_args):
+    """The grasp policy of a trained checkpoint: observation in, scored grasps out."""
+    inference = _inference(network)
+    model = inference.load(checkpoint)
+    return lambda obs: inference.predict_observation(model, obs, **predict_args)
+
+
+def labels_policy(label_file: str):
+    """The labels themselves as a policy: every candidate, scored by its mean success. Executed
+    in the original scene, it measures how well the replica's labels transfer with no network."""
+    from r2s2r.label import load_labels
+
+    d = load_labels(label_file)
+    pred = {"poses": d["poses"], "widths": d["widths"], "scores": d["mean_success"], "object_ids": d["object_ids"] + 1}
+    return lambda obs: pred
+
+
+def _trainer(network: str):
+    if network == "cgn":
+        import agents.cgn.train as t
+    elif network == "vgn":
+        import agents.vgn.train as t
+    else:
+        raise ValueError(f"network: unknown value {network!r} (expected cgn or vgn)")
+    return t
+
+
+def _inference(network: str):
+    if network == "cgn":
+        import agents.cgn.inference as m
+    elif network == "vgn":
+        import agents.vgn.inference as m
+    else:
+        raise ValueError(f"network: unknown value {network!r} (expected cgn or vgn)")
+    return m
