@@ -10,13 +10,17 @@ from conftest import r2s2r
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def test_demo_writes_report_and_pictures(tmp_path):
+def test_demo_runs_the_whole_loop_and_writes_report_and_pictures(tmp_path):
+    # The loop's wiring at a tiny size; `make demo` runs the defaults (checked by shared/checks/demo).
     out = tmp_path / "demo"
-    r2s2r("demo", "--out", str(out))
+    p = r2s2r("demo", "--candidates", "60", "--trials", "2", "--cgn-steps", "3", "--vgn-steps", "2", "--out", str(out))
     report = (out / "report.md").read_text()
-    assert "# r2s2r demo" in report and "sampled.png" in report
-    for f in ["sampled.png", "default.png", "observation.npz"]:
-        assert (out / f).stat().st_size > 0
+    assert "# r2s2r demo" in report and "replica.png" in report
+    for policy in ("CGN", "VGN", "replica labels"):
+        assert f"| {policy}" in report, policy
+        assert policy in p.stdout
+    for f in ["replica.png", "grasps_cgn.png", "grasps_vgn.png"]:
+        assert (out / f).read_bytes()[:4] == b"\x89PNG"
 
 
 def test_shipped_default_scenes_are_what_the_generator_makes(tmp_path):

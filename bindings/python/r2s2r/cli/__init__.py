@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from r2s2r.cli import bench, demo, experiment, label, objects, observe, reconstruct, scenes, train
+from r2s2r.cli import bench, demo, evaluate, experiment, label, objects, observe, reconstruct, scenes, train
 
 VERBS = {
     "objects": objects,
@@ -18,6 +18,7 @@ VERBS = {
     "label": label,
     "reconstruct": reconstruct,
     "train": train,
+    "evaluate": evaluate,
     "experiment": experiment,
     "bench": bench,
     "demo": demo,

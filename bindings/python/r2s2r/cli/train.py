@@ -1,4 +1,5 @@
-"""``r2s2r train``: train the learned models of the pipeline (ConvONet for reconstruction)."""
+"""``r2s2r train``: train the learned models of the pipeline: ConvONet (reconstruction), and the
+grasp networks CGN and VGN on label files."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import os
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "train",
-        help="train a network (convonet: the occupancy model of reconstruction)",
+        help="train a network: convonet (reconstruction), cgn or vgn (grasps)",
         description="convonet: observes every object of the train scenes with the sensing pipeline (same rig "
         "and noise as reconstruction), normalizes each cloud by Algorithm 2, labels query points with the "
         "ground-truth mesh, caches these samples, and trains the 3-plane ConvONet, keeping the best "
@@ -34,6 +35,28 @@ def add_parser(sub) -> None:
     c.add_argument("--seed", type=int, default=0, help="seed of scenes, noise, split and weights (default 0)")
     c.add_argument("--out", required=True, help="checkpoint to write (atomically)")
     c.set_defaults(run=run_convonet)
+    for net, title, steps, lr in [
+        ("cgn", "Contact-GraspNet (PointNet++ in plain torch, sized for CPU)", 1500, 1e-3),
+        ("vgn", "VGN (3D conv on 40³ TSDFs; the loss over every voxel by default)", 600, 3e-4),
+    ]:
+        g = verbs.add_parser(
+            net,
+            help=f"{title} on label files",
+            description=f"Trains {title} on the "
+            "label files of `r2s2r label` (their candidates, labels and rendered inputs).",
+        )
+        g.add_argument("labels", nargs="+", help="label .npz files")
+        g.add_argument("--steps", type=int, default=steps, help=f"optimizer steps (default {steps})")
+        g.add_argument("--lr", type=float, default=lr, help=f"Adam learning rate (default {lr:g})")
+        if net == "vgn":
+            g.add_argument(
+                "--no-negatives",
+                action="store_true",
+                help="VGN's sparse loss at annotated voxels only (the paper's ablation)",
+            )
+        g.add_argument("--seed", type=int, default=0, help="seed of sampling and weights (default 0)")
+        g.add_argument("--out", required=True, help="checkpoint to write (atomically), with its config")
+        g.set_defaults(run=run_grasp_network, network=net)
 
 
 def run_convonet(args) -> int:
@@ -62,4 +85,22 @@ def run_convonet(args) -> int:
         )
     )
     print(json.dumps(r))
+    return 0
+
+
+def run_grasp_network(args) -> int:
+    from r2s2r.reconstruct import import_agents
+
+    import_agents()
+    from agents.pipeline import _trainer
+
+    for f in args.labels:
+        if not os.path.exists(f):
+            raise FileNotFoundError(f"labels: {f} does not exist")
+    trainer = _trainer(args.network)
+    extra = {"negatives": not args.no_negatives} if args.network == "vgn" else {}
+    r = trainer.train(
+        trainer.TrainArgs(labels=list(args.labels), out=args.out, steps=args.steps, lr=args.lr, seed=args.seed, **extra)
+    )
+    print(json.dumps({k: v for k, v in r.items() if not isinstance(v, list)}))
     return 0

@@ -1,0 +1,41 @@
+"""Every grasping experiment runs end to end at its CI size (``--quick``), sharing one stage cache."""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+
+import pytest
+from conftest import r2s2r
+
+EXPERIMENTS = ["baselines", "labelling", "vgn-negatives", "categories", "generalization", "gripper-transfer"]
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory) -> str:
+    """One stage cache for all experiments, as a user running them in turn would have."""
+    return os.fspath(tmp_path_factory.mktemp("experiment-work"))
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_experiment_quick_writes_csv_table_and_plot(name, work, tmp_path):
+    out = tmp_path / name
+    p = r2s2r("experiment", name, "--quick", "--work", work, "--out", str(out))
+    assert f"# Experiment `{name}` (quick)" in p.stdout
+    with open(out / f"{name}.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert rows and {"success_mean", "success_std", "episodes", "attempts"} <= set(rows[0])
+    for r in rows:
+        m = float(r["success_mean"])
+        assert math.isnan(m) or 0.0 <= m <= 1.0
+        assert int(r["attempts"]) >= 1
+    assert (out / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+    with open(out / f"{name}_attempts.csv") as f:
+        attempts = list(csv.DictReader(f))
+    assert {"scene", "seed", "object_id", "category", "success", "failure_reason"} <= set(attempts[0])
+
+
+def test_unknown_experiment_is_a_usage_error(tmp_path):
+    p = r2s2r("experiment", "nonsense", "--quick", "--out", str(tmp_path), check=False)
+    assert p.returncode == 2 and "nonsense" in p.stderr
