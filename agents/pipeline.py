@@ -47,6 +47,8 @@ class Work:
     root: str
     checkpoint: str | None = None
     progress: bool = True
+    #: Run labelling chunks as Ray tasks (``local``, ``auto`` or an address); None is local.
+    ray: str | None = None
     _model: object = field(default=None, repr=False)
 
     def path(self, *parts: str) -> str:
@@ -111,6 +113,7 @@ def labels(work: Work, scene: str, settings: LabelSettings) -> str:
             candidates=settings.candidates,
             trials=settings.trials,
             threshold=settings.threshold,
+            ray=work.ray,
         )
     return out
 

@@ -94,7 +94,7 @@ def context(name: str, args) -> Context:
     if not ids:
         raise FileNotFoundError(f"--scenes: {scenes} holds no scene .json files")
     os.makedirs(args.out, exist_ok=True)
-    work = pipeline.Work(args.work or os.path.join(args.out, "work"), progress=False)
+    work = pipeline.Work(args.work or os.path.join(args.out, "work"), progress=False, ray=getattr(args, "ray", None))
     return Context(name, size, scenes, args.out, work, seed=args.seed, scene_ids=ids)
 
 

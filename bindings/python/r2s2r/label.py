@@ -75,15 +75,24 @@ def label(
     gripper: str | os.PathLike = "panda",
     seed: int = 0,
     progress: bool = True,
+    ray: str | None = None,
     **settings,
 ) -> dict:
     """Label ``scene`` (a scene or replica JSON) with ``gripper`` and write ``out`` (.npz).
 
-    ``settings`` are those of :func:`label_config`. Returns a summary: candidates, positives,
-    counts per trial outcome, seconds and milliseconds per labelled grasp.
+    ``settings`` are those of :func:`label_config`. With ``ray`` (``"local"``, ``"auto"`` or a
+    cluster address) the chunks run as Ray tasks and the file has the same bytes. Returns a
+    summary: candidates, positives, counts per trial outcome, seconds and milliseconds per
+    labelled grasp.
     """
     urdf, manifest, root = gripper_files(gripper)
     config = label_config(**settings)
+    if ray is not None:
+        from r2s2r import distributed
+
+        return distributed.label(
+            scene, out, urdf, manifest, root, json.dumps(config), int(seed), address=ray, progress=progress
+        )
     text = _r2s2r.label_scene(
         os.fspath(scene), urdf, manifest, root, json.dumps(config), int(seed), os.fspath(out), bool(progress)
     )

@@ -12,7 +12,7 @@ pub use self::dataset::{LABELS_FORMAT_VERSION, LabelDataset, TrainingInputs};
 pub use self::error::GraspError;
 pub use self::label::{LabelParams, Labels, REASON_NAMES, label_candidates, reason_code};
 pub use self::resume::RunControl;
-pub use self::run::{Progress, label_scene};
+pub use self::run::{ChunkTask, LabelRun, Progress, decode_candidates, encode_candidates, label_scene};
 pub use self::sample::{CandidateParams, sample_candidates};
 pub use self::seeds::trial_seed;
 pub use self::surface::{ObjectSurfaces, SurfacePoint};

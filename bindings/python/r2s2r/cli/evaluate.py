@@ -24,6 +24,7 @@ def add_parser(sub) -> None:
     p.add_argument("--gripper", default="panda", help="the executing gripper (default panda)")
     p.add_argument("--seeds", type=int, nargs="+", default=[0], help="episode seeds (default 0)")
     p.add_argument("--grasps-per-object", type=int, default=1, help="grasps executed per object (default 1)")
+    p.add_argument("--ray", default=None, metavar="local|auto|ADDRESS", help="one Ray task per episode (the same rows)")
     p.add_argument("--out", required=True, help="output directory")
     p.set_defaults(run=run)
 
@@ -41,11 +42,6 @@ def run(args) -> int:
         raise FileNotFoundError(f"--checkpoint: {args.checkpoint} does not exist")
     if args.grasps_per_object < 1:
         raise ValueError(f"--grasps-per-object: {args.grasps_per_object} must be at least 1")
-    policy = (
-        pipeline.labels_policy(args.checkpoint)
-        if args.network == "labels"
-        else pipeline.policy(args.network, args.checkpoint)
-    )
     e = ev.EvalArgs(
         scenes=args.scenes or shipped_scenes(),
         scene_ids=args.scene_ids or None,
@@ -54,7 +50,17 @@ def run(args) -> int:
         seeds=args.seeds,
         grasps_per_object=args.grasps_per_object,
     )
-    rows = ev.evaluate(policy, e)
+    if args.ray is not None:
+        from r2s2r import distributed
+
+        rows = distributed.evaluate(args.network, args.checkpoint, e, address=args.ray)
+    else:
+        policy = (
+            pipeline.labels_policy(args.checkpoint)
+            if args.network == "labels"
+            else pipeline.policy(args.network, args.checkpoint)
+        )
+        rows = ev.evaluate(policy, e)
     os.makedirs(args.out, exist_ok=True)
     write_csv(os.path.join(args.out, "evaluation.csv"), rows)
     s = ev.summary(rows)

@@ -26,6 +26,13 @@ def add_parser(sub) -> None:
     p.add_argument("--chunk", type=int, default=50, help="candidates per saved chunk (default 50)")
     p.add_argument("--seed", type=int, default=0, help="seed of candidates, trials and sensor noise (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--ray",
+        default=None,
+        metavar="local|auto|ADDRESS",
+        help="run the chunks as Ray tasks: local starts a cluster here, auto joins the running one "
+        "(the same bytes as a local run; needs pip install 'r2s2r[ray]')",
+    )
     p.add_argument("--out", required=True, help="the labels .npz to write (atomically)")
     p.set_defaults(run=run)
 
@@ -47,6 +54,7 @@ def run(args) -> int:
         noise=args.noise,
         chunk=args.chunk,
         planner={"noise_scale": args.planner_noise},
+        ray=args.ray,
     )
     reasons = ", ".join(f"{k} {v}" for k, v in r["reasons"].items() if v)
     print(

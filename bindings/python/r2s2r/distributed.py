@@ -1,0 +1,192 @@
+"""Scale-out on Ray: labelling chunks and evaluation episodes as Ray tasks.
+
+Ray is an optional extra (``pip install 'r2s2r[ray]'``); without it everything runs locally
+and ``--ray`` says how to install it. The driver samples a scene's candidates once (Rust
+``LabelPlan``), puts the scene (JSON and meshes) and the gripper (URDF folder) into Ray's
+object store once, and submits one task per chunk of candidates. Each task runs that chunk's
+trials (Rust ``label_trials``) and returns its reason codes; the driver saves each chunk as it
+arrives, so an interrupted run resumes from what was gathered, and a task that dies is retried
+by Ray. Trial seeds depend only on the run's seed and the candidate's index, so the label file
+is byte-identical to a local run's, whatever the number of workers.
+
+On a cluster: start Ray on every node (``ray start --head`` on one, ``ray start
+--address=HEAD:6379`` on the others, each with this package installed) and pass
+``--ray auto`` on the head, or ``--ray HEAD:6379`` from elsewhere.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from r2s2r import _r2s2r
+
+#: What ``--ray`` accepts besides an address.
+MODES = ("local", "auto")
+#: Each task runs its trials on one thread: Ray already runs one task per CPU.
+WORKER_ENV = {"env_vars": {"RAYON_NUM_THREADS": "1"}}
+
+
+def require_ray():
+    """The ``ray`` module, or an ImportError that says how to install it."""
+    try:
+        import ray
+    except ImportError as e:
+        raise ImportError(
+            "--ray needs Ray, an optional extra: pip install 'r2s2r[ray]' (or pip install ray==2.60.0)"
+        ) from e
+    return ray
+
+
+def connect(address: str, num_cpus: int | None = None):
+    """Connects to Ray: ``local`` starts a cluster on this machine, ``auto`` joins the running
+    one, anything else is a cluster address."""
+    ray = require_ray()
+    if not ray.is_initialized():
+        if address == "local":
+            ray.init(num_cpus=num_cpus or os.cpu_count(), include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, log_to_driver=False)
+    return ray
+
+
+def bundle_scene(scene: str | os.PathLike) -> dict:
+    """A scene file and the mesh files it references, as bytes (one object-store entry)."""
+    scene = Path(scene)
+    text = scene.read_bytes()
+    data = json.loads(text)
+    files = {scene.name: text}
+    for o in data.get("objects", []):
+        for key in ("mesh", "parts"):
+            rel = o.get(key) if isinstance(o, dict) else None
+            if rel:
+                files[rel] = (scene.parent / rel).read_bytes()
+    return {"entry": scene.name, "files": files}
+
+
+def bundle_folder(folder: str | os.PathLike, entry: str) -> dict:
+    """Every file under ``folder`` (a gripper: URDF, manifest, meshes) as bytes."""
+    folder = Path(folder)
+    files = {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+    return {"entry": entry, "files": files}
+
+
+def materialize(bundle: dict) -> str:
+    """Writes a bundle once per machine, under a folder named by its content; returns the path
+    of its entry file."""
+    h = hashlib.sha256()
+    for name in sorted(bundle["files"]):
+        h.update(name.encode())
+        h.update(bundle["files"][name])
+    root = Path(tempfile.gettempdir()) / "r2s2r-ray" / h.hexdigest()[:20]
+    if not root.exists():
+        tmp = Path(tempfile.mkdtemp(dir=root.parent if root.parent.exists() else _mkdir(root.parent)))
+        for name, data in bundle["files"].items():
+            p = tmp / name
+            p.parent.mkdir(parents=True, exist_ok=True)
+            p.write_bytes(data)
+        try:
+            os.rename(tmp, root)
+        except OSError:
+            pass  # another task on this machine got there first, with the same bytes
+    return os.fspath(root / bundle["entry"])
+
+
+def _mkdir(p: Path) -> Path:
+    p.mkdir(parents=True, exist_ok=True)
+    return p
+
+
+def _label_chunk(scene, gripper, config_json, seed, candidates, first, fail_marker=None):
+    """The Ray task: materialize the scene and gripper, run the chunk's trials, return codes."""
+    if fail_marker is not None and not os.path.exists(fail_marker):
+        # Test hook: the first attempt of this task dies like a killed worker, once.
+        Path(fail_marker).write_text("killed once\n")
+        os._exit(1)
+    scene_path = materialize(scene)
+    urdf = materialize(gripper)
+    root = os.path.dirname(urdf)
+    return _r2s2r.label_trials(
+        scene_path, urdf, os.path.join(root, "manifest.json"), root, config_json, int(seed), candidates, int(first)
+    )
+
+
+def label(
+    scene: str | os.PathLike,
+    out: str | os.PathLike,
+    urdf: str,
+    manifest: str,
+    root: str,
+    config_json: str,
+    seed: int,
+    address: str = "local",
+    progress: bool = True,
+    fail_once: tuple[int, str] | None = None,
+) -> dict:
+    """Labels ``scene`` with its chunks as Ray tasks and writes ``out`` as a local run would.
+
+    ``fail_once=(chunk, marker)`` (tests only): that chunk's first attempt kills its worker,
+    leaving the file ``marker`` as the record that it did."""
+    ray = connect(address)
+    plan = _r2s2r.LabelPlan(os.fspath(scene), urdf, manifest, root, config_json, int(seed), os.fspath(out))
+    missing = plan.missing()
+    if missing:
+        scene_ref = ray.put(bundle_scene(scene))
+        gripper_ref = ray.put(bundle_folder(root, os.path.relpath(urdf, root)))
+        task = ray.remote(max_retries=3, runtime_env=WORKER_ENV)(_label_chunk)
+        pending = {}
+        for index, start, end in missing:
+            fm = fail_once[1] if fail_once is not None and index == fail_once[0] else None
+            ref = task.remote(scene_ref, gripper_ref, config_json, seed, plan.candidates(start, end), start, fm)
+            pending[ref] = index
+        while pending:
+            done, _ = ray.wait(list(pending), num_returns=1)
+            for ref in done:
+                plan.accept(pending.pop(ref), ray.get(ref))
+            if progress:
+                d, n = plan.progress()
+                print(f"\r  labelling on Ray [{d}/{n}]", end="", file=sys.stderr, flush=True)
+        if progress:
+            print(file=sys.stderr)
+    return json.loads(plan.finish())
+
+
+def _evaluate_episode(scenes_bundle, network, checkpoint, eval_fields, sid, seed):
+    """The Ray task of one evaluation episode: its rows."""
+    from r2s2r.reconstruct import import_agents
+
+    import_agents()
+    from agents import evaluate as ev
+    from agents import pipeline
+
+    folder = os.path.dirname(materialize(scenes_bundle))
+    ck = materialize(checkpoint)
+    policy = pipeline.labels_policy(ck) if network == "labels" else pipeline.policy(network, ck)
+    args = ev.EvalArgs(**{**eval_fields, "scenes": folder, "scene_ids": [sid], "seeds": [seed], "progress": False})
+    return ev.evaluate(policy, args)
+
+
+def evaluate(network: str, checkpoint: str, eval_args, address: str = "local") -> list[dict]:
+    """Rows of ``agents.evaluate.evaluate`` with each (scene, seed) episode a Ray task, in the
+    order a local run gives them."""
+    from dataclasses import asdict
+
+    from agents.evaluate import scene_objects
+
+    ray = connect(address)
+    folder = Path(eval_args.scenes)
+    ids = eval_args.scene_ids or sorted(scene_objects(os.fspath(folder)))
+    files = {}
+    for p in sorted(folder.glob("*.json")):
+        files.update(bundle_scene(p)["files"])
+    scenes_ref = ray.put({"entry": sorted(files)[0], "files": files})
+    name = Path(checkpoint).name
+    ck_ref = ray.put({"entry": name, "files": {name: Path(checkpoint).read_bytes()}})
+    fields = {k: v for k, v in asdict(eval_args).items() if k not in ("scenes", "scene_ids", "seeds", "progress")}
+    task = ray.remote(max_retries=3)(_evaluate_episode)
+    refs = [task.remote(scenes_ref, network, ck_ref, fields, sid, s) for sid in ids for s in eval_args.seeds]
+    return [row for rows in ray.get(refs) for row in rows]
