@@ -15,11 +15,13 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "what",
-        choices=["objects", "can-grasp", "label", "env", "sensing"],
+        choices=["objects", "can-grasp", "label", "ray", "env", "sensing"],
         help="objects: build the 546-object set; sample+settle a scene. "
         "can-grasp: the peers' standard can-grasp trial (one JSON line, as shared/bench/peers). "
         "label: label a 10-object scene (--candidates x --label-trials), beside VGN's PyBullet labeller estimated "
         "from the peers' per-trial CPU time (--peer-results). "
+        "ray: the same labelling run locally, then on a local Ray cluster of 1 and of 2 workers (--repeats runs "
+        "each, median). "
         "env: grasp attempts per second through R2S2RGrasp (reset + step, observation included), "
         "single env vs the native vector env. "
         "sensing: the sensing peers' tasks on their shared input (JSON lines, as shared/bench/sensing)",
@@ -96,6 +98,9 @@ def run(args) -> int:
     if args.what == "label":
         print(json.dumps(bench_label(args), indent=2))
         return 0
+    if args.what == "ray":
+        print(json.dumps(bench_ray(args), indent=2))
+        return 0
     print(json.dumps(json.loads(_r2s2r.bench_objects(args.repeats, args.seed)), indent=2))
     return 0
 
@@ -145,6 +150,39 @@ def bench_label(args) -> dict:
             r["pybullet_vgn_estimate_seconds"] = est
             r["speedup_vs_pybullet_vgn"] = est / r["seconds"]
     return r
+
+
+def bench_ray(args) -> dict:
+    """Labelling throughput (labelled candidates per second) locally and on Ray with 1 and 2
+    workers, the same run each time (same seed, same bytes), median of ``--repeats``."""
+    import statistics
+    import tempfile
+
+    import ray
+
+    from r2s2r.label import label
+
+    scene = args.scene or ten_object_scene(args.seed)
+    settings = {"candidates": args.candidates, "trials": args.label_trials}
+    result: dict = {"scene": scene, **settings, "load_average_start": os.getloadavg()}
+    for name, workers in [("local", None), ("ray_1_worker", 1), ("ray_2_workers", 2)]:
+        if workers is not None:
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        times = []
+        for _ in range(max(1, args.repeats)):
+            out = os.path.join(tempfile.mkdtemp(prefix="r2s2r-bench-ray-"), "labels.npz")
+            t = time.perf_counter()
+            r = label(scene, out, seed=args.seed, progress=False, ray=None if workers is None else "local", **settings)
+            times.append(time.perf_counter() - t)
+        if workers is not None:
+            ray.shutdown()
+        med = statistics.median(times)
+        result[name] = {"seconds_median": med, "candidates_per_second": r["candidates"] / med, "runs": times}
+    base = result["local"]["seconds_median"]
+    for name in ("ray_1_worker", "ray_2_workers"):
+        result[name]["speed_vs_local"] = base / result[name]["seconds_median"]
+    result["load_average_end"] = os.getloadavg()
+    return result
 
 
 def top_down_actions(obs: dict, env):
