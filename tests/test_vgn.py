@@ -27,6 +27,7 @@ from agents.vgn import (
 from agents.vgn.dataset import collate, yaw_quarter_turns
 
 SMALL = VGNConfig(encoder_channels=(8, 16, 32), decoder_channels=(32, 16, 8))
+OVERFIT_STEPS = 100  # ~0.4-0.7 s each on this CPU (batch 6, small config)
 SCENE = os.path.join(os.path.dirname(__file__), "..", "scenes", "default", "test_0000.json")
 
 
@@ -173,3 +174,63 @@ def test_bad_input_raises_value_error_naming_it(small_labels, tmp_path):
     torch.save({"state_dict": {}}, tmp_path / "other.pt")
     with pytest.raises(ValueError, match=r"other\.pt.*format"):
         load(tmp_path / "other.pt")
+
+
+@pytest.fixture(scope="module")
+def overfit(small_labels, tmp_path_factory):
+    """A small VGN fitted to the grids of ``small_labels`` (all six per step)."""
+    out = tmp_path_factory.mktemp("vgn") / "vgn.pt"
+    args = TrainArgs(
+        [small_labels], os.fspath(out), steps=OVERFIT_STEPS, batch=6, lr=2e-3, pos_weight=50.0, config=SMALL
+    )
+    return train(args)
+
+
+def test_overfit_loss_drops_and_top_grasps_land_on_positives(overfit, small_labels):
+    """The fitted model's best grasp per object lies on (or next to) a positive annotation far more
+    often than a voxel drawn at random from the same surface mask would.
+
+    Executing those grasps in physics does not beat the file's chance rate at this training size
+    (see agents/README.md: the 7.5 mm voxel grid alone drops its own positives to ~62% success), so
+    the physics comparison is a measurement in the report, not a test.
+    """
+    from agents.vgn.inference import dilate
+
+    loss = overfit["loss"]
+    assert np.mean(loss[-5:]) < 0.4 * np.mean(loss[:5])
+    d = read_label_file(small_labels)
+    ds = VGNDataset([small_labels])
+    net = load(overfit["out"])
+    n = len(d["grids"])
+    hits, base = [], []
+    for o in range(n):
+        s = ds[o]
+        positive = ((s["label"] > 0) & s["mask"]).float()[None, None]
+        near = F.max_pool3d(positive, 3, stride=1, padding=1)[0, 0].numpy() > 0  # within one voxel (3³)
+        valid = dilate(s["grid"][0].numpy() > 1e-3, 2, np.ones_like(near))
+        out = predict(net, d["grids"][o : o + 1], d["origins"][o : o + 1], d["voxel_size"], [o], max_grasps=1)
+        assert len(out["scores"]) == 1, f"no grasp for object {o}"
+        idx = np.floor((out["poses"][0, :3, 3] - d["origins"][o]) / d["voxel_size"]).astype(int)
+        hits.append(bool(near[tuple(idx)]))
+        base.append(float(near[valid].mean()))
+    # Measured: base rates 0.7-1.8 %, 4 of 6 hits. P(>= 3 of 6 | base rate 5 %) = 0.2 %.
+    assert max(base) < 0.05, base
+    assert sum(hits) >= 3, (hits, base)
+
+
+def test_predict_observation_gives_grasps_on_the_observed_objects(overfit, tmp_path):
+    from r2s2r import sensing
+
+    from agents.vgn import predict_observation
+
+    sensing.observe(SCENE, tmp_path / "obs.npz", cameras=6, seed=0)
+    obs = sensing.load(tmp_path / "obs.npz")
+    obs = {"segmentation": obs.pop("masks"), **obs}
+    out = predict_observation(load(overfit["out"]), obs, max_grasps=10_000)
+    points, ids = sensing.fused_cloud({**obs, "masks": obs["segmentation"]})
+    assert set(np.unique(out["object_ids"])) <= set(range(1, 7)) and len(out["scores"]) > 0
+    for i in np.unique(out["object_ids"]):
+        p = points[ids == i]
+        centre = 0.5 * (p.min(0) + p.max(0))
+        tcp = out["poses"][out["object_ids"] == i, :3, 3]
+        assert np.all(np.abs(tcp - centre) <= 0.15 + 1e-9)  # inside that object's 30 cm grid
