@@ -27,7 +27,7 @@ from agents.vgn import (
 from agents.vgn.dataset import collate, yaw_quarter_turns
 
 SMALL = VGNConfig(encoder_channels=(8, 16, 32), decoder_channels=(32, 16, 8))
-OVERFIT_STEPS = 100  # ~0.4-0.7 s each on this CPU (batch 6, small config)
+OVERFIT_STEPS = 100  # 0.5-0.85 s each on these shared cores (batch 6, small config); 80 is too few
 SCENE = os.path.join(os.path.dirname(__file__), "..", "scenes", "default", "test_0000.json")
 
 
