@@ -118,9 +118,19 @@ def labels(work: Work, scene: str, settings: LabelSettings) -> str:
     return out
 
 
+#: Training settings of our short CPU schedules, under any the caller gives. VGN: a larger step
+#: than its 3e-4, and, with the all-voxel loss, positives weighted 50x: with one scene's few
+#: hundred positives among 64 000 voxels per grid, the unweighted loss ranked nothing within a
+#: few hundred steps (agents/README.md has the measurements).
+SHORT_SCHEDULE = {"cgn": {}, "vgn": {"lr": 1e-3, "pos_weight": 50.0}}
+
+
 def train(work: Work, network: str, label_files: list[str], **train_args) -> str:
     """A checkpoint of ``network`` (``cgn`` or ``vgn``) trained on ``label_files``."""
     trainer = _trainer(network)
+    train_args = {**SHORT_SCHEDULE.get(network, {}), **train_args}
+    if network == "vgn" and not train_args.get("negatives", True):
+        train_args["pos_weight"] = 1.0  # the sparse loss sees annotated voxels only, already balanced
     key = content_key(*sorted(label_files), network, train_args)
     out = work.path("checkpoints", f"{network}-{key}.pt")
     if not os.path.exists(out):

@@ -9,6 +9,8 @@ import sys
 import pytest
 
 R2S2R = [sys.executable, "-m", "r2s2r.cli"]
+# The torch side (agents/) lives in the checkout, beside the installed r2s2r package.
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def r2s2r(*args: str, check: bool = True) -> subprocess.CompletedProcess:
