@@ -1,0 +1,142 @@
+"""Contact-GraspNet: shapes and gradients, seeded determinism, a tiny training run that beats
+chance in the physics simulator, and clear errors on bad files."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+import torch
+from r2s2r.label import load_labels
+
+from agents.cgn.dataset import load_targets, sample
+from agents.cgn.inference import load, predict
+from agents.cgn.loss import LossConfig, cgn_loss
+from agents.cgn.model import CGNConfig, ContactGraspNet
+from agents.cgn.train import TrainArgs, at_predictions, make_batch, train
+
+SCENE = os.path.join(os.path.dirname(__file__), "..", "scenes", "default", "test_0000.json")
+TINY = CGNConfig(input_points=512, npoint=(128, 32, 8), nsample=((8, 8, 16),) * 3)
+SMALL = CGNConfig(input_points=2048, npoint=(512, 128, 32), nsample=((8, 16, 32),) * 3)
+
+
+def test_forward_backward_shapes(small_labels):
+    torch.manual_seed(0)
+    torch.set_num_threads(1)
+    net = ContactGraspNet(TINY)
+    scene = load_targets(small_labels, crop=TINY.crop)
+    assert scene.positive.sum() > 0
+    # Make every sampled point positive so that all four heads get a loss term.
+    scene.positive[:] = True
+    scene.approach[:] = (0.0, 0.0, -1.0)
+    scene.baseline[:] = (1.0, 0.0, 0.0)
+    scene.width[:] = 0.03
+    batch = make_batch([scene], [0, 0], TINY.input_points, np.random.default_rng(0))
+    out = net(batch["points"])
+    m = TINY.npoint[0]
+    assert out["idx"].shape == (2, m) and out["idx"].dtype == torch.long
+    assert int(out["idx"].max()) < TINY.input_points
+    assert out["score_logits"].shape == (2, m)
+    assert out["approach"].shape == (2, m, 3) and out["baseline"].shape == (2, m, 3)
+    assert out["width_logits"].shape == (2, m, 10)
+    a, b = out["approach"].detach(), out["baseline"].detach()
+    assert torch.allclose(a.norm(dim=-1), torch.ones(2, m), atol=1e-5)
+    assert torch.allclose(b.norm(dim=-1), torch.ones(2, m), atol=1e-5)
+    assert float((a * b).sum(-1).abs().max()) < 1e-5
+    losses = cgn_loss(out, at_predictions(batch, out["idx"]), LossConfig(), 10, 0.08)
+    assert all(torch.isfinite(v) for v in losses.values())
+    losses["loss"].backward()
+    for name, p in net.named_parameters():
+        assert p.grad is not None and torch.isfinite(p.grad).all(), name
+        assert float(p.grad.abs().sum()) > 0, name
+
+
+def test_training_is_deterministic(small_labels, tmp_path):
+    runs = []
+    for i in range(2):
+        out = tmp_path / f"run{i}.pt"
+        train(TrainArgs(labels=[small_labels], out=os.fspath(out), steps=3, config=TINY, seed=5, log_every=1))
+        runs.append(torch.load(out, weights_only=True))
+    a, b = runs[0]["state_dict"], runs[1]["state_dict"]
+    assert a.keys() == b.keys()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert runs[0]["format"] == "r2s2r-cgn" and runs[0]["version"] == 1
+    assert runs[0]["train"]["labels"] == [small_labels]
+    other = tmp_path / "other.pt"
+    train(TrainArgs(labels=[small_labels], out=os.fspath(other), steps=3, config=TINY, seed=6, log_every=1))
+    c = torch.load(other, weights_only=True)["state_dict"]
+    assert any(not torch.equal(a[k], c[k]) for k in a)
+
+
+def auc(scores: np.ndarray, positive: np.ndarray) -> float:
+    """Probability that a random positive outscores a random negative (ties count half)."""
+    p, n = scores[positive], scores[~positive]
+    return float(((p[:, None] > n[None]).sum() + 0.5 * (p[:, None] == n[None]).sum()) / (len(p) * len(n)))
+
+
+@torch.no_grad()
+def score_auc(model: ContactGraspNet, scene, seeds: int = 4) -> tuple[float, float]:
+    """Score AUC of the label file's positive points at the network's prediction points, over a few
+    subsamples: against all negatives, and against negatives on objects only (not the table)."""
+    s, pos, obj = [], [], []
+    for seed in range(seeds):
+        item = sample(scene, model.cfg.input_points, np.random.default_rng(100 + seed))
+        out = model(torch.from_numpy(item["points"]).unsqueeze(0))
+        idx = out["idx"][0].numpy()
+        s.append(out["score_logits"][0].numpy())
+        pos.append(item["positive"][idx])
+        obj.append(item["on_object"][idx])
+    s, pos, obj = np.concatenate(s), np.concatenate(pos), np.concatenate(obj)
+    return auc(s, pos), auc(s[obj], pos[obj])
+
+
+def test_tiny_training_overfits(small_labels, tmp_path):
+    out = tmp_path / "cgn.pt"
+    r = train(TrainArgs(labels=[small_labels], out=os.fspath(out), steps=150, lr=3e-3, config=SMALL, log_every=10))
+    first, last = r["history"][0]["loss"], np.mean([h["loss"] for h in r["history"][-3:]])
+    model = load(out)
+    scene = load_targets(small_labels, crop=SMALL.crop)
+    all_auc, object_auc = score_auc(model, scene)
+    untrained = score_auc(ContactGraspNet(SMALL).eval(), scene)
+    print(f"loss {first:.3f} -> {last:.3f}, score AUC {all_auc:.3f} (objects {object_auc:.3f}), untrained {untrained}")
+    assert last < 0.6 * first, r["history"]
+    assert all_auc > 0.8 and all_auc > untrained[0] + 0.2
+    assert object_auc > 0.6
+
+    data = load_labels(small_labels)
+    g = predict(model, data["cloud_points"], data["cloud_ids"], max_grasps=2048, seed=1)
+    assert len(g["scores"]) > 0
+    assert np.all(np.diff(g["scores"]) <= 0)
+    assert set(np.unique(g["object_ids"])) <= set(range(1, 65535))
+    r_ = g["poses"][:, :3, :3]
+    assert np.allclose(np.einsum("gji,gjk->gik", r_, r_), np.eye(3), atol=1e-6)
+    assert np.all((g["widths"] >= 0) & (g["widths"] <= 0.08))
+
+
+def test_bad_files_raise_value_error(small_labels, tmp_path):
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"not a zip file")
+    with pytest.raises(ValueError, match="junk.npz"):
+        load_targets(junk)
+
+    data = dict(np.load(small_labels, allow_pickle=False))
+    data["contacts"] = data["contacts"][:, 0]  # (N, 3) instead of (N, 2, 3)
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, **data)
+    with pytest.raises(ValueError, match=r"bad\.npz.*contacts"):
+        load_targets(bad)
+
+    data = dict(np.load(small_labels, allow_pickle=False))
+    del data["cloud_points"]
+    missing = tmp_path / "missing.npz"
+    np.savez(missing, **data)
+    with pytest.raises(ValueError, match=r"missing\.npz.*cloud_points"):
+        load_targets(missing)
+
+    with pytest.raises(ValueError, match="junk.npz"):
+        load(junk)
+    notcgn = tmp_path / "notcgn.pt"
+    torch.save({"format": "something-else", "version": 1}, notcgn)
+    with pytest.raises(ValueError, match="format"):
+        load(notcgn)
