@@ -11,7 +11,7 @@ import torch
 from r2s2r.label import load_labels
 
 from agents.cgn.dataset import load_targets, sample
-from agents.cgn.inference import load, predict
+from agents.cgn.inference import load, predict, predict_observation
 from agents.cgn.loss import LossConfig, cgn_loss
 from agents.cgn.model import CGNConfig, ContactGraspNet
 from agents.cgn.train import TrainArgs, at_predictions, make_batch, train
@@ -140,3 +140,27 @@ def test_bad_files_raise_value_error(small_labels, tmp_path):
     torch.save({"format": "something-else", "version": 1}, notcgn)
     with pytest.raises(ValueError, match="format"):
         load(notcgn)
+
+
+def test_predict_observation_skips_table_and_background(tmp_path):
+    from r2s2r.sensing import load as load_observation
+    from r2s2r.sensing import observe
+
+    observe(SCENE, tmp_path / "obs.npz", cameras=2, seed=0)
+    o = load_observation(tmp_path / "obs.npz")
+    obs = {
+        "depth": o["depth"],
+        "segmentation": o["masks"],
+        "intrinsics": o["intrinsics"],
+        "extrinsics": o["extrinsics"],
+    }
+    torch.manual_seed(0)
+    model = ContactGraspNet(TINY).eval()
+    g = predict_observation(model, obs, max_grasps=50, nms_distance=0.0)
+    assert g["poses"].shape == (len(g["scores"]), 4, 4) and 0 < len(g["scores"]) <= 50
+    assert g["poses"].dtype == np.float64 and g["object_ids"].dtype == np.int64
+    assert not np.isin(g["object_ids"], [0, 65535]).any()
+    again = predict_observation(model, obs, max_grasps=50, nms_distance=0.0)
+    assert np.array_equal(g["poses"], again["poses"])
+    del obs["segmentation"]
+    assert np.all(predict_observation(model, obs, max_grasps=5)["object_ids"] == 0)
