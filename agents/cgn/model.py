@@ -5,6 +5,10 @@ Layer order follows Sundermeyer et al. (ICRA 2021): three multi-scale set-abstra
 first level's centroids, and heads for contact success, baseline, approach and width bins.
 Centroid counts, neighbourhood sizes and widths are config fields so that a small model trains
 on one CPU core. Sampling, ball query and grouping are torch ops; no custom kernels.
+
+Two departures from the paper, both for small-budget training: LayerNorm instead of BatchNorm
+(batch 1, and eval computes the same function as training), and the last feature-propagation
+level also sees its points' centred xyz.
 """
 
 from __future__ import annotations
@@ -161,7 +165,9 @@ def head(c_in: int, hidden: int, c_out: int) -> nn.Sequential:
 
 
 class ContactGraspNet(nn.Module):
-    """``forward(points (B, N, 3), centred)`` -> dict of per-point predictions at the first SA level."""
+    """``forward(points (B, N, 3), centred)`` -> per-point predictions at the first SA level's M
+    centroids: ``idx`` (B, M) into the input, ``points`` (B, M, 3), ``score_logits`` (B, M),
+    ``approach`` and ``baseline`` (B, M, 3, unit, orthogonal), ``width_logits`` (B, M, bins)."""
 
     def __init__(self, cfg: CGNConfig | None = None):
         super().__init__()
