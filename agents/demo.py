@@ -73,10 +73,10 @@ def run(args: DemoArgs) -> dict:
     _say("[4/5] evaluate in the original scene and in rearranged ones")
     results = {}
     variants = [("original", [args.seed]), ("rearranged", list(range(args.seed, args.seed + args.rearranged_seeds)))]
-    policies = {net.upper(): pipeline.policy(net, ck) for net, ck in checkpoints.items()}
-    policies["replica labels (no network)"] = pipeline.labels_policy(label_file)
+    policies = {net.upper(): (net, pipeline.policy(net, ck)) for net, ck in checkpoints.items()}
+    policies["replica labels (no network)"] = ("labels", pipeline.labels_policy(label_file))
     pictures = {}
-    for name, pol in policies.items():
+    for name, (net, pol) in policies.items():
         for variant, seeds in variants:
             if name.startswith("replica labels") and variant != "original":
                 continue  # the labels' poses belong to the original arrangement
@@ -86,6 +86,7 @@ def run(args: DemoArgs) -> dict:
                 variant=variant,
                 seeds=seeds,
                 grasps_per_object=args.grasps_per_object,
+                collision_filter=pipeline.PLANNED[net],
             )
             rows = ev.evaluate(_recording(pol, pictures, (name, variant)), e)
             results[(name, variant)] = rows

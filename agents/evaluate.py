@@ -42,6 +42,11 @@ class EvalArgs:
     image_size: tuple[int, int] = (640, 480)
     noise: str = "kinect"
     planner_noise: float = 1.0
+    #: Drop predicted grasps whose gripper passes through the observed cloud before choosing,
+    #: as the paper's MPlib planning does for CGN (not for VGN, following VGN's protocol).
+    collision_filter: bool = False
+    #: Observed points inside the gripper that make a collision (tolerates sensor noise).
+    collision_points: int = 3
     progress: bool = True
 
 
@@ -107,6 +112,8 @@ def evaluate(policy: Policy, args: EvalArgs) -> list[dict]:
         seg = view["segmentation"]
         visible = sorted(int(i) for i in np.unique(seg) if 0 < i < TABLE_ID)
         prediction = policy(view)
+        if args.collision_filter:
+            prediction = drop_colliding(prediction, view, args)
         plan = choose(prediction, visible, args.grasps_per_object)
         for oid, rank, i in plan:
             if i is None:
@@ -132,6 +139,22 @@ def evaluate(policy: Policy, args: EvalArgs) -> list[dict]:
         print(file=sys.stderr)
     env.close()
     return rows
+
+
+def drop_colliding(prediction: dict, view: dict, args: EvalArgs) -> dict:
+    """The prediction without the grasps whose pre-shaped gripper passes through the observed
+    cloud (table included) at the grasp or on its approach."""
+    from r2s2r.sensing import fused_cloud, voxel_down_sample
+    from r2s2r.sim import cloud_collisions
+
+    if len(prediction["scores"]) == 0:
+        return prediction
+    obs = {"depth": view["depth"], "intrinsics": view["intrinsics"], "extrinsics": view["extrinsics"]}
+    points, _ = fused_cloud(obs)
+    # 4 mm voxels: finer than a finger, and a few hundred times fewer points than 6 views.
+    points = voxel_down_sample(points, 0.004)["points"]
+    hit = cloud_collisions(args.gripper, prediction["poses"], prediction["widths"], points, args.collision_points)
+    return {k: np.asarray(v)[~hit] for k, v in prediction.items()}
 
 
 def _row(sid, seed, variant, objects, oid, rank, prediction, i, outcome) -> dict:

@@ -9,6 +9,7 @@ stages below write atomically.
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 import os
 from dataclasses import asdict, dataclass, field
@@ -138,6 +139,14 @@ def train(work: Work, network: str, label_files: list[str], **train_args) -> str
     return out
 
 
+#: Which networks' grasps go through the planner's collision filter by default. The paper plans
+#: CGN's grasps with MPlib around the observation; ours (`r2s2r.sim.cloud_collisions`, point
+#: containment in the pre-shaped gripper) is off for now: it flags most of the labelled
+#: positives, because parry's convex-convex queries, which the labeller's pre-filter uses, miss
+#: finger-object overlaps of up to ~9 mm that point containment sees (see the physics issue).
+PLANNED = {"cgn": False, "vgn": False, "labels": False}
+
+
 def policy(network: str, checkpoint: str, **predict_args):
     """The grasp policy of a trained checkpoint: observation in, scored grasps out."""
     inference = _inference(network)
@@ -155,21 +164,17 @@ def labels_policy(label_file: str):
     return lambda obs: pred
 
 
-def _trainer(network: str):
-    if network == "cgn":
-        import agents.cgn.train as t
-    elif network == "vgn":
-        import agents.vgn.train as t
-    else:
+def _module(network: str, name: str):
+    # importlib, not `import agents.cgn.train as t`: the packages re-export functions named
+    # like their modules (agents.cgn.train is the function there).
+    if network not in ("cgn", "vgn"):
         raise ValueError(f"network: unknown value {network!r} (expected cgn or vgn)")
-    return t
+    return importlib.import_module(f"agents.{network}.{name}")
+
+
+def _trainer(network: str):
+    return _module(network, "train")
 
 
 def _inference(network: str):
-    if network == "cgn":
-        import agents.cgn.inference as m
-    elif network == "vgn":
-        import agents.vgn.inference as m
-    else:
-        raise ValueError(f"network: unknown value {network!r} (expected cgn or vgn)")
-    return m
+    return _module(network, "inference")

@@ -69,9 +69,12 @@ class Context:
         """Training steps of ``network`` at this size."""
         return self.size.cgn_steps if network == "cgn" else self.size.vgn_steps
 
-    def eval_args(self, scene_ids: list[str], variant: str = "original", gripper: str = "panda") -> ev.EvalArgs:
-        """Evaluation of ``scene_ids`` at this size."""
+    def eval_args(
+        self, scene_ids: list[str], variant: str = "original", gripper: str = "panda", network: str = "labels"
+    ) -> ev.EvalArgs:
+        """Evaluation of ``scene_ids`` at this size, with ``network``'s collision filtering."""
         return ev.EvalArgs(
+            collision_filter=pipeline.PLANNED[network],
             scenes=self.scenes,
             scene_ids=scene_ids,
             variant=variant,
@@ -112,7 +115,7 @@ def train_and_evaluate(
     """Trains ``network`` on ``label_files`` and scores it in ``scene_ids``; evaluation rows."""
     ck = pipeline.train(ctx.work, network, label_files, steps=steps or ctx.steps(network), seed=ctx.seed, **train_args)
     policy = pipeline.policy(network, ck)
-    return ev.evaluate(policy, ctx.eval_args(scene_ids, variant, gripper))
+    return ev.evaluate(policy, ctx.eval_args(scene_ids, variant, gripper, network))
 
 
 def aggregate(rows: list[dict], keys: list[str]) -> list[dict]:

@@ -130,7 +130,7 @@ fn observe_params(noise: &str, level: f64, seed: u64) -> Result<ObserveParams, E
 ///     train_scenes: scenes whose objects form the retrieval database (default: the object
 ///         set's train split, `per_category` meshes of each category).
 ///     upsampling_steps: MISE refinements of the 32³ lattice (2 gives 128³).
-///     threshold: occupancy probability of the surface (default 0.3).
+///     threshold: occupancy probability of the surface (default 0.2).
 ///     cache_dir: where convex decompositions are cached.
 ///     metrics_points: surface and volume samples of the shape metrics; 0 = no metrics.
 ///
@@ -141,7 +141,7 @@ fn observe_params(noise: &str, level: f64, seed: u64) -> Result<ObserveParams, E
 ///     and (if asked) chamfer_l1, iou, fscore_1pct and normal_consistency against the truth.
 #[pyfunction]
 #[pyo3(signature = (scene, observation, method, out_dir, model=None, train_scenes=None, per_category=8,
-    upsampling_steps=2, threshold=0.3, cache_dir=None, metrics_points=100000, noise="kinect", level=1.0, seed=0))]
+    upsampling_steps=2, threshold=0.2, cache_dir=None, metrics_points=100000, noise="kinect", level=1.0, seed=0))]
 #[allow(clippy::too_many_arguments)]
 pub fn reconstruct(
     py: Python<'_>,

@@ -2,10 +2,15 @@
 
 use std::path::PathBuf;
 
+use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use r2s2r_env::gripper::GripperModel;
+use r2s2r_env::math::Point3;
 use r2s2r_env::scene::load_scene;
-use r2s2r_env::sim::{CanGraspVariant, Grasp, GraspConfig, can_grasp_trial_bench, simulate_grasp as run_trial};
+use r2s2r_env::sim::{
+    CanGraspVariant, Grasp, GraspConfig, can_grasp_trial_bench, cloud_collisions as run_cloud_collisions,
+    simulate_grasp as run_trial,
+};
 
 use crate::detach::run;
 use crate::error::Error;
@@ -49,6 +54,53 @@ fn simulate_grasp(
     })
 }
 
+/// For each grasp, whether the pre-shaped gripper passes through at least `min_points` observed
+/// points at the grasp pose or on its approach: the collision filter of a planner that sees only
+/// the depth cloud.
+///
+/// Args:
+///     urdf, manifest, package_root: the gripper.
+///     poses: G grasp frames, each 16 floats (row-major 4x4).
+///     widths: G openings, m.
+///     points: (N, 3) float64 observed cloud, world frame, m.
+///     min_points: points inside that count as a collision.
+///     config_json: GraspConfig fields (width_margin, pregrasp_distance).
+#[pyfunction]
+#[pyo3(signature = (urdf, manifest, package_root, poses, widths, points, min_points=3, config_json="{}"))]
+#[allow(clippy::too_many_arguments)]
+fn cloud_collisions(
+    py: Python<'_>,
+    urdf: PathBuf,
+    manifest: PathBuf,
+    package_root: Option<PathBuf>,
+    poses: Vec<Vec<f64>>,
+    widths: Vec<f64>,
+    points: PyReadonlyArray2<f64>,
+    min_points: usize,
+    config_json: &str,
+) -> PyResult<Vec<bool>> {
+    let config: GraspConfig = serde_json::from_str(config_json).map_err(|e| Error::Argument(format!("config: {e}")))?;
+    if poses.len() != widths.len() {
+        return Err(Error::Argument(format!("poses, widths: {} poses for {} widths", poses.len(), widths.len())).into());
+    }
+    let a = points.as_array();
+    if a.ncols() != 3 {
+        return Err(Error::Argument(format!("points: shape {:?}, expected (N, 3)", a.shape())).into());
+    }
+    let cloud: Vec<Point3> = a.rows().into_iter().map(|r| Point3::new(r[0], r[1], r[2])).collect();
+    run(py, move || {
+        let grasps = poses
+            .iter()
+            .zip(&widths)
+            .enumerate()
+            .map(|(i, (p, &w))| Grasp::from_row_major(p, w).map_err(|e| Error::Argument(format!("poses[{i}]: {e}"))))
+            .collect::<Result<Vec<_>, _>>()?;
+        let gripper = GripperModel::load(&urdf, &manifest, package_root.as_deref())?;
+        config.validate()?;
+        Ok(run_cloud_collisions(&gripper, &config, &grasps, &cloud, min_points))
+    })
+}
+
 /// Runs the peers' standard can-grasp trial and returns its JSON lines.
 ///
 /// Args:
@@ -70,5 +122,6 @@ fn bench_can_grasp(py: Python<'_>, variant: &str, trials: usize, warmup: usize, 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_grasp, m)?)?;
     m.add_function(wrap_pyfunction!(bench_can_grasp, m)?)?;
+    m.add_function(wrap_pyfunction!(cloud_collisions, m)?)?;
     Ok(())
 }

@@ -65,7 +65,7 @@ def reconstruct(
     train_scenes: str | os.PathLike | None = None,
     per_category: int = 8,
     upsampling_steps: int = 2,
-    threshold: float = 0.3,
+    threshold: float = 0.2,
     cache_dir: str | os.PathLike | None = None,
     metrics_points: int = 0,
     noise: str = "kinect",

@@ -71,6 +71,21 @@ def simulate_grasp(
     return json.loads(text)
 
 
+def cloud_collisions(gripper: str | os.PathLike, poses, widths, points, min_points: int = 3, **config) -> np.ndarray:
+    """For each grasp (``poses`` (G,4,4), ``widths`` (G,)), whether the pre-shaped gripper passes
+    through at least ``min_points`` of the observed cloud ``points`` (N,3) at the grasp pose or on
+    its approach: what a planner that sees only the depth can avoid. ``config``: ``GraspConfig``
+    fields (``width_margin``, ``pregrasp_distance``). Returns bool (G,)."""
+    urdf, manifest, root = gripper_files(gripper)
+    p = np.asarray(poses, dtype=np.float64).reshape(-1, 16)
+    w = np.asarray(widths, dtype=np.float64).ravel()
+    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+    hit = _r2s2r.cloud_collisions(
+        urdf, manifest, root, p.tolist(), w.tolist(), pts, int(min_points), json.dumps(config)
+    )
+    return np.asarray(hit, dtype=bool)
+
+
 def bench_can_grasp(variant: str = "both", trials: int = 20, warmup: int = 3, label: str = "default") -> list[str]:
     """The peers' standard can-grasp trial (shared/bench/peers): one JSON line per run."""
     return list(_r2s2r.bench_can_grasp(variant, int(trials), int(warmup), label))

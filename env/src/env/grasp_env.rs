@@ -1,4 +1,4 @@
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -70,6 +70,41 @@ struct Shared {
     cameras: Vec<Camera>,
     physics: Vec<OnceLock<Arc<Physics>>>,
     views: Vec<OnceLock<Arc<Vec<DepthView>>>>,
+    rearranged: Mutex<Vec<(RearrangedKey, Arc<Rearranged>)>>,
+}
+
+/// A rearranged episode's scene, world and clean views, which depend only on the scene and the
+/// rearrangement seed: sub-envs that replay one episode (evaluation does) build them once.
+struct Rearranged {
+    scene: Scene,
+    physics: Arc<Physics>,
+    views: Arc<Vec<DepthView>>,
+}
+
+/// (scene index, rearrangement seed).
+type RearrangedKey = (usize, u64);
+
+/// Rearranged episodes kept: enough for a vector env's batch to share one.
+const REARRANGED_CACHE: usize = 4;
+
+impl Shared {
+    /// The rearranged episode `key`, built (holding the lock, so racing sub-envs wait for it
+    /// rather than build it again) unless it is among the last few.
+    fn rearranged(&self, key: RearrangedKey) -> Result<Arc<Rearranged>, EnvError> {
+        let mut cache = self.rearranged.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, r)) = cache.iter().find(|(k, _)| *k == key) {
+            return Ok(r.clone());
+        }
+        let scene = rearrange_scene(&self.set.scenes[key.0], key.1, &self.params.rearrange)?;
+        let physics = Arc::new(Physics::build(&scene, &self.gripper, &self.params)?);
+        let views = Arc::new(render_views(&scene, &self.cameras)?);
+        let r = Arc::new(Rearranged { scene, physics, views });
+        if cache.len() == REARRANGED_CACHE {
+            cache.remove(0);
+        }
+        cache.push((key, r.clone()));
+        Ok(r)
+    }
 }
 
 /// A cache slot filled by `build` unless filled already; two racing builders both succeed.
@@ -206,6 +241,7 @@ impl GraspEnv {
             cameras,
             physics: (0..n).map(|_| OnceLock::new()).collect(),
             views: (0..n).map(|_| OnceLock::new()).collect(),
+            rearranged: Mutex::new(Vec::new()),
         };
         Ok(GraspEnv { shared: Arc::new(shared), episode: None })
     }
@@ -275,10 +311,8 @@ impl GraspEnv {
                         "a replica runs only the original variant",
                     ));
                 }
-                let s = rearrange_scene(original, derive(seed, Stream::Rearrange, 0), &sh.params.rearrange)?;
-                let physics = Arc::new(Physics::build(&s, &sh.gripper, &sh.params)?);
-                let views = Arc::new(render_views(&s, &sh.cameras)?);
-                (s.clone(), s, physics, views)
+                let r = sh.rearranged((index, derive(seed, Stream::Rearrange, 0)))?;
+                (r.scene.clone(), r.scene.clone(), r.physics.clone(), r.views.clone())
             }
         };
         let ids: Vec<u16> = (1..=scene.objects.len() as u16).collect();

@@ -11,9 +11,10 @@ pub struct MiseParams {
     /// Times a cell that straddles the surface is split in eight (default 2, range 0-4): the
     /// finest lattice has `resolution_0 · 2^upsampling_steps` cells per axis.
     pub upsampling_steps: u32,
-    /// Occupancy probability of the surface (default 0.3, range (0, 1)); compared in logit space.
-    /// ConvONet's own 0.2 thickens thin walls: on held-out train-split scenes 0.3 gave the best
-    /// mean IoU over the four categories (bottles and cans gain; bowls collapse above 0.3).
+    /// Occupancy probability of the surface (default 0.2, ConvONet's; range (0, 1)); compared in
+    /// logit space. 0.3 scored a higher mean IoU on held-out scenes (bottles and cans gain,
+    /// bowls collapse above it), but its replicas were unstable in rapier: a labelling run's
+    /// neighbour_disturbed trials rose from 2 to 69 of 210, so the default stays 0.2.
     pub threshold: Real,
     /// The lattice spans `[-(1 + padding)/2, (1 + padding)/2]³` of the normalized frame (default 0.1, ≥ 0).
     pub padding: Real,
@@ -23,7 +24,7 @@ pub struct MiseParams {
 
 impl Default for MiseParams {
     fn default() -> Self {
-        MiseParams { resolution_0: 32, upsampling_steps: 2, threshold: 0.3, padding: 0.1, batch_points: 100_000 }
+        MiseParams { resolution_0: 32, upsampling_steps: 2, threshold: 0.2, padding: 0.1, batch_points: 100_000 }
     }
 }
 

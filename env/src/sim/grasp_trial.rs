@@ -374,18 +374,12 @@ impl GraspWorld {
 
     /// The drive value the gripper opens to before a grasp: its width plus the margin.
     fn pre_shape(&self, grasp: &Grasp) -> Real {
-        let g = &self.gripper;
-        g.drive_for_width((grasp.width + self.config.width_margin).min(g.manifest.max_width))
+        pre_shape(&self.gripper, &self.config, grasp)
     }
 
     /// The gripper's collision shapes in the grasp frame at drive value `q`.
     fn shape_at(&self, q: Real) -> GripperShape {
-        let g = &self.gripper;
-        let mut v = Vec::new();
-        for (link, pose) in g.links.iter().zip(&g.link_poses(q)) {
-            v.extend(link.shapes.iter().map(|(at, s)| (pose * at, s.clone())));
-        }
-        GripperShape::new(v)
+        gripper_shape(&self.gripper, q)
     }
 
     fn check_grasp(&self, grasp: &Grasp, target: usize) -> Result<(), SimError> {
@@ -481,7 +475,21 @@ impl GraspWorld {
 }
 
 /// `pose` moved back by `d` along its approach (grasp z).
-fn back(pose: &Isometry3, d: Real) -> Isometry3 {
+/// The drive value `g` opens to before `grasp`: its width plus the configured margin.
+pub(crate) fn pre_shape(g: &GripperModel, config: &GraspConfig, grasp: &Grasp) -> Real {
+    g.drive_for_width((grasp.width + config.width_margin).min(g.manifest.max_width))
+}
+
+/// The collision shapes of `g` in its grasp frame at drive value `q`.
+pub(crate) fn gripper_shape(g: &GripperModel, q: Real) -> GripperShape {
+    let mut v = Vec::new();
+    for (link, pose) in g.links.iter().zip(&g.link_poses(q)) {
+        v.extend(link.shapes.iter().map(|(at, s)| (pose * at, s.clone())));
+    }
+    GripperShape::new(v)
+}
+
+pub(crate) fn back(pose: &Isometry3, d: Real) -> Isometry3 {
     pose * Translation3::new(0.0, 0.0, -d)
 }
 

@@ -2,6 +2,7 @@
 //! contacts stiff enough for grasping, and grasp trials with a noisy planner.
 
 pub use self::can_grasp_bench::{CanGraspVariant, can_grasp_trial_bench};
+pub use self::cloud_collision::cloud_collisions;
 pub use self::error::SimError;
 pub use self::grasp::Grasp;
 pub use self::grasp_config::{GraspConfig, PlannerParams};
@@ -10,6 +11,7 @@ pub use self::outcome::{FailureReason, Outcome};
 pub use self::world::{MAX_FACE_VERTICES, SceneWorld, WorldParams, resting_hull};
 
 mod can_grasp_bench;
+mod cloud_collision;
 mod error;
 mod grasp;
 mod grasp_config;

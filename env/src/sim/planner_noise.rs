@@ -7,25 +7,27 @@ use rapier3d::parry::query;
 use rapier3d::prelude::{Pose, SharedShape};
 
 use super::PlannerParams;
-use crate::math::{Isometry3, Real, Translation3, UnitQuaternion, Vector3, to_glam_pose};
+use crate::math::{Isometry3, Point3, Real, Translation3, UnitQuaternion, Vector3, to_glam_point, to_glam_pose};
 
 /// Poses along an edge are checked this far apart, m in the pose metric.
 const EDGE_RESOLUTION: Real = 0.01;
 
 /// Static shapes the gripper must avoid, with bounding spheres to skip far pairs cheaply.
 pub(crate) struct CollisionScene {
-    shapes: Vec<(Pose, SharedShape, Vector3, Real)>,
+    shapes: Vec<(Pose, SharedShape, Point3, Real)>,
 }
 
 /// The gripper's shapes in the grasp frame at a fixed opening.
 pub(crate) struct GripperShape {
-    shapes: Vec<(Isometry3, SharedShape, Vector3, Real)>,
+    shapes: Vec<(Isometry3, SharedShape, Point3, Real)>,
 }
 
-fn bounding(pose: &Isometry3, shape: &SharedShape) -> (Vector3, Real) {
+/// The bounding sphere of `shape` placed at `pose`: its centre (a point, so the pose's
+/// translation applies) and radius.
+fn bounding(pose: &Isometry3, shape: &SharedShape) -> (Point3, Real) {
     let s = shape.compute_local_bounding_sphere();
     let c = s.center();
-    (pose * Vector3::new(c.x as Real, c.y as Real, c.z as Real), s.radius() as Real)
+    (pose * Point3::new(c.x as Real, c.y as Real, c.z as Real), s.radius() as Real)
 }
 
 impl CollisionScene {
@@ -46,12 +48,31 @@ impl GripperShape {
         let shapes = shapes
             .into_iter()
             .map(|(p, s)| {
-                let (c, r) = bounding(&Isometry3::identity(), &s);
-                let c = p * c;
+                let (c, r) = bounding(&p, &s);
                 (p, s, c, r)
             })
             .collect();
         GripperShape { shapes }
+    }
+
+    /// A sphere in the grasp frame that holds every shape: (centre, radius).
+    pub(crate) fn bounds(&self) -> (Point3, Real) {
+        let n = self.shapes.len().max(1) as Real;
+        let centre = Point3::from(self.shapes.iter().map(|(_, _, c, _)| c.coords).sum::<Vector3>() / n);
+        let radius = self.shapes.iter().map(|(_, _, c, r)| (c - centre).norm() + r).fold(0.0, Real::max);
+        (centre, radius)
+    }
+
+    /// How many of `points` lie inside the gripper with its grasp frame at `tcp`.
+    pub(crate) fn points_inside(&self, tcp: &Isometry3, points: &[Point3]) -> usize {
+        let placed: Vec<_> =
+            self.shapes.iter().map(|(local, s, c, r)| (to_glam_pose(&(tcp * local)), s, tcp * c, *r)).collect();
+        points
+            .iter()
+            .filter(|p| {
+                placed.iter().any(|(pose, s, c, r)| (*p - c).norm() <= *r && s.contains_point(pose, to_glam_point(p)))
+            })
+            .count()
     }
 
     /// Whether the gripper, with its grasp frame at `tcp`, intersects any scene shape.

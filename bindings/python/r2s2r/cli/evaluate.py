@@ -24,6 +24,13 @@ def add_parser(sub) -> None:
     p.add_argument("--gripper", default="panda", help="the executing gripper (default panda)")
     p.add_argument("--seeds", type=int, nargs="+", default=[0], help="episode seeds (default 0)")
     p.add_argument("--grasps-per-object", type=int, default=1, help="grasps executed per object (default 1)")
+    p.add_argument(
+        "--collision-filter",
+        choices=["auto", "on", "off"],
+        default="auto",
+        help="drop grasps whose gripper passes through the observed cloud, as a planner would "
+        "(auto: on for cgn, as the paper plans CGN's grasps with MPlib; off for vgn and labels)",
+    )
     p.add_argument("--ray", default=None, metavar="local|auto|ADDRESS", help="one Ray task per episode (the same rows)")
     p.add_argument("--out", required=True, help="output directory")
     p.set_defaults(run=run)
@@ -49,6 +56,9 @@ def run(args) -> int:
         gripper=args.gripper,
         seeds=args.seeds,
         grasps_per_object=args.grasps_per_object,
+        collision_filter=pipeline.PLANNED[args.network]
+        if args.collision_filter == "auto"
+        else args.collision_filter == "on",
     )
     if args.ray is not None:
         from r2s2r import distributed

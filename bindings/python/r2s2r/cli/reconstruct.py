@@ -21,7 +21,7 @@ def add_parser(sub) -> None:
     p.add_argument("--train-scenes", default=None, help="retrieval database: objects of these scenes")
     p.add_argument("--per-category", type=int, default=8, help="retrieval database size without --train-scenes")
     p.add_argument("--upsampling-steps", type=int, default=2, help="MISE refinements of 32³ (default 2: 128³)")
-    p.add_argument("--threshold", type=float, default=0.3, help="occupancy probability of the surface (default 0.3)")
+    p.add_argument("--threshold", type=float, default=0.2, help="occupancy probability of the surface (default 0.2)")
     p.add_argument("--cache", default=None, help="convex decomposition cache directory")
     p.add_argument("--seed", type=int, default=0, help="seed (reconstruction itself is deterministic; default 0)")
     p.add_argument("--out", required=True, help="REPLICA.json to write (meshes go beside it, in meshes/)")
