@@ -62,11 +62,7 @@ def bar_plot(path: str, groups: dict[str, dict[str, tuple[float, float]]], ylabe
     ax.set_title(title)
     if len(series) > 1:
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    plt.close(fig)
-    write_atomic(path, buf.getvalue())
+    _save(fig, path)
 
 
 def line_plot(path: str, xs: list, lines: dict[str, list[tuple[float, float]]], xlabel: str, title: str) -> None:
@@ -86,6 +82,13 @@ def line_plot(path: str, xs: list, lines: dict[str, list[tuple[float, float]]], 
     ax.set_ylabel("grasp success")
     ax.set_title(title)
     ax.legend(fontsize=8)
+    _save(fig, path)
+
+
+def _save(fig, path: str) -> None:
+    """A matplotlib figure as a PNG, atomically."""
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png")

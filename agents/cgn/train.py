@@ -8,7 +8,6 @@ predicted points. Adam at ``lr``, decayed to a tenth over the run (the paper's 1
 from __future__ import annotations
 
 import os
-import sys
 import time
 from dataclasses import asdict, dataclass, field
 
@@ -18,6 +17,7 @@ import torch
 from agents.cgn.dataset import load_targets, sample
 from agents.cgn.loss import LossConfig, cgn_loss
 from agents.cgn.model import CGNConfig, ContactGraspNet, gather
+from agents.progress import progress as show
 
 FORMAT = "r2s2r-cgn"
 VERSION = 1
@@ -39,17 +39,8 @@ class TrainArgs:
 
 
 def progress(step: int, total: int, msg: str, t0: float) -> None:
-    """One progress line on stderr (redrawn on a terminal, every 5% otherwise)."""
-    if not sys.stderr.isatty() and step != total and step % max(1, total // 20):
-        return
-    w = 30
-    done = int(w * step / total)
-    el = time.time() - t0
-    eta = el / max(step, 1) * (total - step)
-    sys.stderr.write(f"\r  cgn [{'=' * done}{' ' * (w - done)}] {step}/{total} ({el:.0f}s, eta {eta:.0f}s) {msg}")
-    if step == total or not sys.stderr.isatty():
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+    """The cgn progress line."""
+    show("cgn", step, total, msg, t0)
 
 
 def make_batch(scenes, picks, n: int, rng: np.random.Generator) -> dict:

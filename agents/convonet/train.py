@@ -12,7 +12,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import sys
 import time
 from dataclasses import dataclass
 
@@ -21,6 +20,7 @@ import torch
 import torch.nn.functional as F
 
 from agents.convonet.model import ConvONet, ConvONetConfig
+from agents.progress import progress as show
 
 
 @dataclass
@@ -74,16 +74,8 @@ def iou(logits: torch.Tensor, occ: torch.Tensor, threshold: float = 0.2) -> torc
 
 
 def progress(step: int, total: int, msg: str, t0: float) -> None:
-    if not sys.stderr.isatty() and step not in (total,) and step % max(1, total // 20):
-        return
-    w = 30
-    done = int(w * step / total)
-    el = time.time() - t0
-    eta = el / max(step, 1) * (total - step)
-    sys.stderr.write(f"\r  convonet [{'=' * done}{' ' * (w - done)}] {step}/{total} ({el:.0f}s, eta {eta:.0f}s) {msg}")
-    if step == total or not sys.stderr.isatty():
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+    """The convonet progress line."""
+    show("convonet", step, total, msg, t0)
 
 
 def train(args: TrainArgs) -> dict:

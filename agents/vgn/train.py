@@ -8,13 +8,13 @@ at VGN's lr 3e-4. No validation split: the caller holds out scenes. The last wei
 from __future__ import annotations
 
 import os
-import sys
 import time
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import torch
 
+from agents.progress import progress as show
 from agents.vgn.dataset import VGNDataset, collate
 from agents.vgn.loss import vgn_loss
 from agents.vgn.model import VGN, VGNConfig
@@ -37,16 +37,8 @@ class TrainArgs:
 
 
 def progress(step: int, total: int, msg: str, t0: float) -> None:
-    if not sys.stderr.isatty() and step != total and step % max(1, total // 20):
-        return
-    w = 30
-    done = int(w * step / total)
-    el = time.time() - t0
-    eta = el / max(step, 1) * (total - step)
-    sys.stderr.write(f"\r  vgn [{'=' * done}{' ' * (w - done)}] {step}/{total} ({el:.0f}s, eta {eta:.0f}s) {msg}")
-    if step == total or not sys.stderr.isatty():
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+    """The vgn progress line."""
+    show("vgn", step, total, msg, t0)
 
 
 def train(args: TrainArgs) -> dict:
