@@ -46,7 +46,7 @@ class EvalArgs:
     #: as the paper's MPlib planning does for CGN (not for VGN, following VGN's protocol).
     collision_filter: bool = False
     #: Observed points inside the gripper that make a collision (tolerates sensor noise).
-    collision_points: int = 3
+    collision_points: int = 5
     progress: bool = True
 
 

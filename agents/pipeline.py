@@ -139,12 +139,12 @@ def train(work: Work, network: str, label_files: list[str], **train_args) -> str
     return out
 
 
-#: Which networks' grasps go through the planner's collision filter by default. The paper plans
-#: CGN's grasps with MPlib around the observation; ours (`r2s2r.sim.cloud_collisions`, point
-#: containment in the pre-shaped gripper) is off for now: it flags most of the labelled
-#: positives, because parry's convex-convex queries, which the labeller's pre-filter uses, miss
-#: finger-object overlaps of up to ~9 mm that point containment sees (see the physics issue).
-PLANNED = {"cgn": False, "vgn": False, "labels": False}
+#: Which networks' grasps go through the planner's collision filter (`r2s2r.sim.cloud_collisions`
+#: on the observed cloud): the paper plans CGN's grasps with MPlib around the observation, and
+#: executes VGN's as VGN's protocol does, without. On test_0000 with SimKinect noise the filter
+#: (4 mm voxels, 5 points) caught 7 of 7 labelled grasps that collided and dropped 16 of 44
+#: positives: noise puts points inside fingers that clear the surface by millimetres.
+PLANNED = {"cgn": True, "vgn": False, "labels": False}
 
 
 def policy(network: str, checkpoint: str, **predict_args):
