@@ -9,7 +9,7 @@ use super::env_observation::{Seen, observe_views};
 use super::process_pool::in_process_pool;
 use super::{EnvError, EnvObservation, EnvParams, SceneSet, TargetRule, Variant, decode_action};
 use crate::gripper::GripperModel;
-use crate::math::{Real, to_glam_point, to_glam_pose};
+use crate::math::{Real, to_glam_pose};
 use crate::scene::{Scene, SettleParams, rearrange_scene, settle_scene};
 use crate::sensing::{Camera, DepthView, Renderer, RgbImage, check_camera, scene_picture};
 use crate::sim::{GraspWorld, Outcome};
@@ -55,8 +55,8 @@ impl Physics {
 
     /// The object nearest to `p` (distance 0 inside it; the first on ties).
     fn nearest(&self, p: &crate::math::Point3) -> usize {
-        let q = to_glam_point(p);
-        let d = |i: usize| self.shapes[i].1.distance_to_point(&self.shapes[i].0, q, true);
+        // Not parry's distance_to_point: its polyhedron point query is unreliable (sim::shape_query).
+        let d = |i: usize| crate::sim::shape_query::distance(&self.shapes[i].1, &self.shapes[i].0, p);
         (0..self.shapes.len()).min_by(|&a, &b| d(a).total_cmp(&d(b))).unwrap_or(0)
     }
 }

@@ -18,4 +18,5 @@ mod grasp_config;
 mod grasp_trial;
 mod outcome;
 mod planner_noise;
+pub(crate) mod shape_query;
 pub(crate) mod world;

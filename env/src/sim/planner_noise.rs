@@ -7,7 +7,7 @@ use rapier3d::parry::query;
 use rapier3d::prelude::{Pose, SharedShape};
 
 use super::PlannerParams;
-use crate::math::{Isometry3, Point3, Real, Translation3, UnitQuaternion, Vector3, to_glam_point, to_glam_pose};
+use crate::math::{Isometry3, Point3, Real, Translation3, UnitQuaternion, Vector3, to_glam_pose};
 
 /// Poses along an edge are checked this far apart, m in the pose metric.
 const EDGE_RESOLUTION: Real = 0.01;
@@ -69,7 +69,9 @@ impl GripperShape {
             self.shapes.iter().map(|(local, s, c, r)| (to_glam_pose(&(tcp * local)), s, tcp * c, *r)).collect();
         points
             .iter()
-            .filter(|p| placed.iter().any(|(pose, s, c, r)| (*p - c).norm() <= *r && contains(s, pose, p)))
+            .filter(|p| {
+                placed.iter().any(|(pose, s, c, r)| (*p - c).norm() <= *r && super::shape_query::contains(s, pose, p))
+            })
             .count()
     }
 
@@ -84,24 +86,6 @@ impl GripperShape {
                     && query::intersection_test(&pose, gs.as_ref(), sp, ss.as_ref()).map_or(true, |i| i.intersecting)
             })
         })
-    }
-}
-
-/// Whether `shape` at `pose` contains `p`. Convex polyhedra are tested against their face
-/// planes: parry 0.31's point query on a `ConvexPolyhedron` reported a point 6.8 mm outside a
-/// Panda finger's box hull as inside (its shape-shape distance to the same hull was right).
-fn contains(shape: &SharedShape, pose: &Pose, p: &Point3) -> bool {
-    let q = to_glam_point(p);
-    match shape.as_convex_polyhedron() {
-        Some(poly) => {
-            let local = pose.inverse_transform_point(q);
-            let ring = poly.vertices_adj_to_face();
-            poly.faces().iter().all(|f| {
-                let v = poly.points()[ring[f.first_vertex_or_edge as usize] as usize];
-                f.normal.dot(local - v) <= 0.0
-            })
-        }
-        None => shape.contains_point(pose, q),
     }
 }
 
