@@ -85,3 +85,15 @@ def test_without_ray_the_flag_says_how_to_install_it(monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)
     with pytest.raises(ImportError, match=r"pip install 'r2s2r\[ray\]'"):
         distributed.require_ray()
+
+
+def test_ray_evaluation_gives_the_local_rows(cluster, small_labels):
+    from r2s2r.envs._core import scene_dir
+
+    from agents import evaluate as ev
+    from agents import pipeline
+
+    args = ev.EvalArgs(scenes=scene_dir("default"), scene_ids=["test_0000"], seeds=[0, 1], progress=False)
+    local = ev.evaluate(pipeline.labels_policy(small_labels), args)
+    remote = distributed.evaluate("labels", small_labels, args)
+    assert remote == local and len(local) > 0

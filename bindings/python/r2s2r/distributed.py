@@ -183,7 +183,9 @@ def evaluate(network: str, checkpoint: str, eval_args, address: str = "local") -
     files = {}
     for p in sorted(folder.glob("*.json")):
         files.update(bundle_scene(p)["files"])
-    scenes_ref = ray.put({"entry": sorted(files)[0], "files": files})
+    # Any scene file names the folder; the workers need the folder.
+    entry = next(n for n in sorted(files) if "/" not in n and n.endswith(".json"))
+    scenes_ref = ray.put({"entry": entry, "files": files})
     name = Path(checkpoint).name
     ck_ref = ray.put({"entry": name, "files": {name: Path(checkpoint).read_bytes()}})
     fields = {k: v for k, v in asdict(eval_args).items() if k not in ("scenes", "scene_ids", "seeds", "progress")}
