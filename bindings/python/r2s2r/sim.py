@@ -75,9 +75,16 @@ def cloud_collisions(gripper: str | os.PathLike, poses, widths, points, min_poin
     """For each grasp (``poses`` (G,4,4), ``widths`` (G,)), whether the pre-shaped gripper passes
     through at least ``min_points`` of the observed cloud ``points`` (N,3) at the grasp pose or on
     its approach: what a planner that sees only the depth can avoid. ``config``: ``GraspConfig``
-    fields (``width_margin``, ``pregrasp_distance``). Returns bool (G,)."""
+    fields (``width_margin``, ``pregrasp_distance``). Each pose's 3x3 block is replaced by its
+    nearest rotation, so float32 frames from a network are accepted. Returns bool (G,)."""
     urdf, manifest, root = gripper_files(gripper)
-    p = np.asarray(poses, dtype=np.float64).reshape(-1, 16)
+    m = np.array(poses, dtype=np.float64).reshape(-1, 4, 4)
+    # A network's float32 frames are rotations only to about 1e-4; take the nearest rotation.
+    u, _, vt = np.linalg.svd(m[:, :3, :3])
+    fix = np.where(np.linalg.det(u @ vt) < 0, -1.0, 1.0)
+    u[:, :, 2] *= fix[:, None]
+    m[:, :3, :3] = u @ vt
+    p = m.reshape(-1, 16)
     w = np.asarray(widths, dtype=np.float64).ravel()
     pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
     hit = _r2s2r.cloud_collisions(
