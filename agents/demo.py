@@ -88,14 +88,14 @@ def run(args: DemoArgs) -> dict:
                 grasps_per_object=args.grasps_per_object,
                 collision_filter=pipeline.PLANNED[net],
             )
-            rows = ev.evaluate(_recording(pol, pictures, (name, variant)), e)
-            results[(name, variant)] = rows
+            pictures[(name, variant)] = {}
+            results[(name, variant)] = ev.evaluate(pol, e, pictures[(name, variant)])
     times["evaluate"] = time.perf_counter() - t
 
     _say("[5/5] report")
-    for (name, variant), pred in pictures.items():
+    for (name, variant), preds in pictures.items():
         if variant == "original" and not name.startswith("replica"):
-            _draw(scene, os.path.join(args.out, f"grasps_{name.lower()}.png"), pred, results[(name, variant)])
+            _draw(scene, os.path.join(args.out, f"grasps_{name.lower()}.png"), preds, results[(name, variant)])
     table = []
     for (name, variant), rows in results.items():
         s = ev.summary(rows)
@@ -104,28 +104,15 @@ def run(args: DemoArgs) -> dict:
     return {"table": table, "times": times}
 
 
-def _recording(policy, store: dict, key):
-    """The policy, keeping its first prediction (for the pictures)."""
-
-    def call(obs):
-        pred = policy(obs)
-        store.setdefault(key, pred)
-        return pred
-
-    return call
-
-
-def _draw(scene: str, out: str, pred: dict, rows: list[dict]) -> None:
+def _draw(scene: str, out: str, predictions: dict, rows: list[dict]) -> None:
     """The executed grasps of the first episode over the scene: green succeeded, red failed."""
     from r2s2r import sensing
 
     first = [r for r in rows if r["seed"] == rows[0]["seed"] and r["failure_reason"] != "no_grasp"]
-    ids = np.asarray(pred["object_ids"]).astype(int)
-    scores = np.asarray(pred["scores"], dtype=float)
     poses, widths, ok = [], [], []
     for r in first:
-        mine = np.flatnonzero(ids == r["object_id"])
-        i = mine[np.argsort(-scores[mine], kind="stable")][r["rank"]]
+        pred = predictions[(r["scene"], r["seed"])]
+        i = ev.ranked(pred, r["object_id"])[r["rank"]]
         poses.append(pred["poses"][i])
         widths.append(pred["widths"][i])
         ok.append(1.0 if r["success"] else 0.0)

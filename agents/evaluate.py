@@ -64,23 +64,31 @@ def scene_objects(scenes: str) -> dict[str, list[dict]]:
     return out
 
 
+def ranked(prediction: dict, oid: int) -> np.ndarray:
+    """Indices of the prediction's grasps on object ``oid``, best score first (stable)."""
+    ids = np.asarray(prediction["object_ids"]).astype(np.int64)
+    scores = np.asarray(prediction["scores"], dtype=np.float64)
+    mine = np.flatnonzero(ids == oid)
+    return mine[np.argsort(-scores[mine], kind="stable")]
+
+
 def choose(prediction: dict, visible: list[int], k: int) -> list[tuple[int, int, int | None]]:
     """(instance id, rank, index into the prediction or None) for the top ``k`` grasps of each
     visible object; an object without grasps gets one (id, 0, None)."""
-    ids = np.asarray(prediction["object_ids"]).astype(np.int64)
-    scores = np.asarray(prediction["scores"], dtype=np.float64)
     plan = []
     for oid in visible:
-        mine = np.flatnonzero(ids == oid)
-        mine = mine[np.argsort(-scores[mine], kind="stable")][:k]
+        mine = ranked(prediction, oid)[:k]
         if len(mine) == 0:
             plan.append((oid, 0, None))
         plan += [(oid, r, int(i)) for r, i in enumerate(mine)]
     return plan
 
 
-def evaluate(policy: Policy, args: EvalArgs) -> list[dict]:
-    """One row per attempted (scene, seed, object, rank): the grasp, its score and its outcome."""
+def evaluate(policy: Policy, args: EvalArgs, predictions: dict | None = None) -> list[dict]:
+    """One row per attempted (scene, seed, object, rank): the grasp, its score and its outcome.
+    ``predictions``, if given, receives each episode's prediction as the grasps were chosen from
+    it (after the collision filter), keyed by (scene id, seed): row ``rank`` of object ``oid``
+    is ``ranked(prediction, oid)[rank]``."""
     from r2s2r.envs import R2S2RGraspVectorEnv
 
     objects = scene_objects(args.scenes)
@@ -114,6 +122,8 @@ def evaluate(policy: Policy, args: EvalArgs) -> list[dict]:
         prediction = policy(view)
         if args.collision_filter:
             prediction = drop_colliding(prediction, view, args)
+        if predictions is not None:
+            predictions[(sid, seed)] = prediction
         plan = choose(prediction, visible, args.grasps_per_object)
         for oid, rank, i in plan:
             if i is None:

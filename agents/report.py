@@ -18,7 +18,7 @@ def write_atomic(path: str, data: str | bytes) -> None:
 
 def write_csv(path: str, rows: list[dict], columns: list[str] | None = None) -> None:
     """Rows as CSV; floats with six decimals."""
-    columns = columns or list(rows[0]) if rows else (columns or [])
+    columns = columns or (list(rows[0]) if rows else [])
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n", extrasaction="ignore")
     w.writeheader()

@@ -161,14 +161,13 @@ impl LabelPlan {
 
     /// Takes chunk `index`'s reason codes (from `label_trials`) and saves them.
     fn accept(&mut self, index: usize, codes: Vec<u8>) -> PyResult<()> {
-        let run = self.run.as_mut().ok_or_else(|| Error::Argument("the run is already finished".into()))?;
-        run.accept(index, codes).map_err(Error::from)?;
+        self.run.as_mut().ok_or_else(finished)?.accept(index, codes).map_err(Error::from)?;
         Ok(())
     }
 
     /// Writes the label file once every chunk is in; returns the summary JSON.
     fn finish(&mut self, py: Python<'_>) -> PyResult<String> {
-        let job = self.run.take().ok_or_else(|| Error::Argument("the run is already finished".into()))?;
+        let job = self.run.take().ok_or_else(finished)?;
         let (config, out, start) = (self.config.clone(), self.out.clone(), self.start);
         run(py, move || {
             let data = job.finish()?;
@@ -179,8 +178,12 @@ impl LabelPlan {
 
 impl LabelPlan {
     fn live(&self) -> Result<&LabelRun, Error> {
-        self.run.as_ref().ok_or_else(|| Error::Argument("the run is already finished".into()))
+        self.run.as_ref().ok_or_else(finished)
     }
+}
+
+fn finished() -> Error {
+    Error::Argument("the run is already finished".into())
 }
 
 /// The world a worker process built last, reused while its tasks stay on one scene (building

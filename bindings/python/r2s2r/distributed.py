@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -84,7 +85,8 @@ def materialize(bundle: dict) -> str:
         h.update(bundle["files"][name])
     root = Path(tempfile.gettempdir()) / "r2s2r-ray" / h.hexdigest()[:20]
     if not root.exists():
-        tmp = Path(tempfile.mkdtemp(dir=root.parent if root.parent.exists() else _mkdir(root.parent)))
+        root.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(dir=root.parent))
         for name, data in bundle["files"].items():
             p = tmp / name
             p.parent.mkdir(parents=True, exist_ok=True)
@@ -92,13 +94,8 @@ def materialize(bundle: dict) -> str:
         try:
             os.rename(tmp, root)
         except OSError:
-            pass  # another task on this machine got there first, with the same bytes
+            shutil.rmtree(tmp)  # another task on this machine got there first, with the same bytes
     return os.fspath(root / bundle["entry"])
-
-
-def _mkdir(p: Path) -> Path:
-    p.mkdir(parents=True, exist_ok=True)
-    return p
 
 
 def _label_chunk(scene, gripper, config_json, seed, candidates, first, fail_marker=None):
