@@ -163,6 +163,11 @@ fn measure<T>(reps: usize, warmup: usize, mut f: impl FnMut() -> T) -> Map<Strin
     m
 }
 
+/// `cloud` down-sampled to `voxel` (m), or a copy when `voxel` is 0.
+fn down_sampled(cloud: &PointCloud, voxel: f64) -> PointCloud {
+    if voxel > 0.0 { cloud.voxel_down_sample(voxel).unwrap_or_default() } else { cloud.clone() }
+}
+
 /// Renders every view.
 fn render_all(renderer: &Renderer, cameras: &[Camera]) -> Result<Vec<DepthView>, SensingError> {
     cameras.iter().map(|c| renderer.render(c)).collect()
@@ -313,7 +318,30 @@ fn run_tasks(params: &SensingBenchParams, input: &Input) -> Result<Vec<String>, 
             let clouds = obs.object_clouds(objects, &p)?;
             let m = measure(reps, warmup, || obs.object_clouds(objects, &p));
             let points = clouds.iter().map(PointCloud::len).sum::<usize>();
-            emit(task, m, json!({ "views": obs.views(), "objects": objects, "voxel": voxel, "points": points }));
+            let mut extra = json!({ "views": obs.views(), "objects": objects, "voxel": voxel, "points": points });
+            // Where the time goes: the same three stages, each timed alone (medians, ms).
+            let raw = ObjectCloudParams { voxel: 0.0, nb_neighbors: 0, ..p.clone() };
+            let split = obs.object_clouds(objects, &raw)?;
+            let down: Vec<PointCloud> = split.iter().map(|c| down_sampled(c, voxel)).collect();
+            let stages = [
+                ("fuse_split_ms", measure(reps, 0, || obs.object_clouds(objects, &raw))),
+                (
+                    "down_sample_ms",
+                    measure(reps, 0, || split.iter().map(|c| down_sampled(c, voxel)).collect::<Vec<_>>()),
+                ),
+                (
+                    "outliers_ms",
+                    measure(reps, 0, || {
+                        down.iter()
+                            .map(|c| remove_statistical_outliers(&c.points, p.nb_neighbors, p.std_ratio))
+                            .collect::<Vec<_>>()
+                    }),
+                ),
+            ];
+            for (name, m) in stages {
+                extra[name] = m["median_ms"].clone();
+            }
+            emit(task, m, extra);
         }
     }
     Ok(lines)

@@ -3,11 +3,23 @@
 //! Points are bucketed by a counting sort on their cell (deterministic, no hashing); a k-NN
 //! query visits cells in rings of growing Chebyshev radius and stops once no unvisited cell can
 //! hold a closer point, so the answer is exact, not approximate.
+//!
+//! The all-points form ([`NeighborGrid::map_self_knn`]) works a cell at a time: every point of a
+//! cell shares the same 3×3×3 block of candidates (nine contiguous runs of the sorted points),
+//! and the ring search is only the fallback for the few points whose k-th neighbour could lie
+//! outside that block. Ties are broken by point index, so the neighbour set is unique.
+
+use rayon::prelude::*;
 
 use crate::math::Point3;
 
 /// Largest number of cells per point the grid may allocate.
 const CELLS_PER_POINT: usize = 8;
+/// Points whose k-th neighbour distance [`NeighborGrid::for_knn`] measures to size its cells.
+const KNN_SAMPLES: usize = 64;
+/// Cell edge over the median k-th neighbour distance: from 1 up, a median point's answer always
+/// lies in its 3×3×3 block; larger means more candidates per point, smaller more ring searches.
+const KNN_CELL_FACTOR: f64 = 1.25;
 
 /// A uniform-grid index over a fixed set of points.
 pub struct NeighborGrid {
@@ -18,6 +30,9 @@ pub struct NeighborGrid {
     starts: Vec<u32>,
     order: Vec<u32>,
     sorted: Vec<[f64; 3]>,
+    /// A grid of the same points with about one cell per point, for the ring searches of
+    /// [`Self::map_self_knn`]'s isolated points (fine cells would make their rings long).
+    coarse: Option<Box<NeighborGrid>>,
 }
 
 impl NeighborGrid {
@@ -30,6 +45,34 @@ impl NeighborGrid {
         let vol: f64 = ext.iter().map(|e| e.max(max_ext * 1e-3)).product();
         let cell = (vol / points.len().max(1) as f64).cbrt();
         Self::with_cell(points, cell)
+    }
+
+    /// Indexes `points` for `k`-nearest-neighbour queries among themselves: the cell edge is about
+    /// the typical k-th neighbour distance (measured on a sample), so that a point's 3×3×3 block
+    /// of cells nearly always holds its answer, whatever the cloud's shape (surface or volume).
+    pub fn for_knn(points: &[Point3], k: usize) -> NeighborGrid {
+        let coarse = NeighborGrid::new(points);
+        if points.len() <= k || k == 0 {
+            return coarse;
+        }
+        let step = (points.len() / KNN_SAMPLES).max(1);
+        let mut buf = Vec::new();
+        let mut kth: Vec<f64> = points
+            .iter()
+            .step_by(step)
+            .map(|p| {
+                coarse.knn(p, k, &mut buf);
+                buf.last().map_or(0.0, |e| e.0.sqrt())
+            })
+            .collect();
+        kth.sort_by(f64::total_cmp);
+        let typical = kth[kth.len() / 2];
+        if !(typical.is_finite() && typical > 0.0) {
+            return coarse;
+        }
+        let mut grid = Self::with_cell(points, KNN_CELL_FACTOR * typical);
+        grid.coarse = Some(Box::new(coarse));
+        grid
     }
 
     /// Indexes `points` with cells of edge `cell` (m, > 0), enlarged if the grid would be huge.
@@ -51,6 +94,7 @@ impl NeighborGrid {
             starts: vec![0; dims[0] * dims[1] * dims[2] + 1],
             order: vec![],
             sorted: vec![],
+            coarse: None,
         };
         let keys: Vec<usize> = points.iter().map(|p| grid.cell_index(&grid.cell_of(p))).collect();
         for &k in &keys {
@@ -125,11 +169,77 @@ impl NeighborGrid {
             }
             if out.len() == k {
                 let bound = r as f64 * self.cell + gap;
-                if out[k - 1].0 <= bound * bound {
-                    break;
+                // Strict: a point just outside the rings at exactly this distance could win a tie.
+                if out[k - 1].0 < bound * bound {
+                    return;
                 }
             }
         }
+    }
+
+    /// `f(i, neighbours)` for every indexed point i, with its `k` nearest indexed points (itself
+    /// first, at distance 0) as (squared distance, index), nearest first; run in parallel, the
+    /// results returned in point order. The same neighbours as [`Self::knn`], found faster.
+    pub fn map_self_knn<T, F>(&self, k: usize, f: F) -> Vec<T>
+    where
+        T: Copy + Send + Sync,
+        F: Fn(usize, &[(f64, u32)]) -> T + Sync,
+    {
+        let cells = self.starts.len() - 1;
+        let by_slot: Vec<T> = (0..cells)
+            .into_par_iter()
+            .with_min_len(64)
+            .filter(|&c| self.starts[c] < self.starts[c + 1])
+            .map_init(Search::default, |search, c| {
+                search.near.gather(self, c, 1);
+                search.far_cell = None;
+                (self.starts[c] as usize..self.starts[c + 1] as usize)
+                    .map(|s| {
+                        self.block_knn(s, c, search, k);
+                        f(self.order[s] as usize, &search.found)
+                    })
+                    .collect::<Vec<T>>()
+            })
+            .flatten_iter()
+            .collect();
+        let mut slot_of = vec![0u32; self.order.len()];
+        for (s, &i) in self.order.iter().enumerate() {
+            slot_of[i as usize] = s as u32;
+        }
+        slot_of.iter().map(|&s| by_slot[s as usize]).collect()
+    }
+
+    /// The `k` nearest neighbours of the point in slot `s` (of cell `c`) into `search.found`:
+    /// from the cell's 3×3×3 block when that provably holds them, else from its 5×5×5 block
+    /// (gathered once per cell, on first need), else by the ring search on the coarse grid.
+    fn block_knn(&self, s: usize, c: usize, search: &mut Search, k: usize) {
+        let q = self.sorted[s];
+        let [nx, ny, _] = self.dims;
+        let cell = [c % nx, (c / nx) % ny, c / (nx * ny)];
+        let gap = (0..3)
+            .map(|a| {
+                let lo = self.lo[a] + cell[a] as f64 * self.cell;
+                (q[a] - lo).min(lo + self.cell - q[a]).max(0.0)
+            })
+            .fold(f64::INFINITY, f64::min);
+        search.found.clear();
+        if k == 0 {
+            return;
+        }
+        // Every point outside a block of reach r is at least r cells plus q's margin in its own
+        // cell away, so only candidates nearer than that can be certified.
+        if search.near.select(q, (self.cell + gap).powi(2), k, &mut search.found) {
+            return;
+        }
+        if search.far_cell != Some(c) {
+            search.far.gather(self, c, 2);
+            search.far_cell = Some(c);
+        }
+        if search.far.select(q, (2.0 * self.cell + gap).powi(2), k, &mut search.found) {
+            return;
+        }
+        // Isolated points: on the coarse grid their long ring search visits far fewer cells.
+        self.coarse.as_deref().unwrap_or(self).knn(&Point3::new(q[0], q[1], q[2]), k, &mut search.found);
     }
 
     /// Number of indexed points strictly closer than `radius` to `q` (the point itself included).
@@ -150,16 +260,98 @@ impl NeighborGrid {
     }
 }
 
-/// Inserts (d2, i) into the sorted best-`k` list `out` if it is among the `k` nearest so far.
+/// Per-task state of [`NeighborGrid::map_self_knn`]: the current cell's blocks and the answer.
+#[derive(Default)]
+struct Search {
+    near: Block,
+    far: Block,
+    /// The cell whose 5×5×5 block `far` holds, if any.
+    far_cell: Option<usize>,
+    found: Vec<(f64, u32)>,
+}
+
+/// The points of a block of cells around one cell, copied out as columns.
+#[derive(Default)]
+struct Block {
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    zs: Vec<f64>,
+    ids: Vec<u32>,
+    keys: Vec<(u64, u32)>,
+}
+
+impl Block {
+    /// Copies out the points of the cells within `reach` cells of cell `c` (per axis): runs of
+    /// 2·reach + 1 cells along x, each contiguous in the grid's sorted order.
+    fn gather(&mut self, grid: &NeighborGrid, c: usize, reach: usize) {
+        let [nx, ny, nz] = grid.dims;
+        let (cx, cy, cz) = (c % nx, (c / nx) % ny, c / (nx * ny));
+        let (x0, x1) = (cx.saturating_sub(reach), (cx + reach).min(nx - 1));
+        self.xs.clear();
+        self.ys.clear();
+        self.zs.clear();
+        self.ids.clear();
+        for z in cz.saturating_sub(reach)..=(cz + reach).min(nz - 1) {
+            for y in cy.saturating_sub(reach)..=(cy + reach).min(ny - 1) {
+                let row = (z * ny + y) * nx;
+                let run = grid.starts[row + x0] as usize..grid.starts[row + x1 + 1] as usize;
+                for p in &grid.sorted[run.clone()] {
+                    self.xs.push(p[0]);
+                    self.ys.push(p[1]);
+                    self.zs.push(p[2]);
+                }
+                self.ids.extend_from_slice(&grid.order[run]);
+            }
+        }
+    }
+
+    /// The `k` nearest of the block's points to `q` into `found`, nearest first, when at least
+    /// `k` of them are nearer than √`bound2` (the block's certified reach); false otherwise.
+    fn select(&mut self, q: [f64; 3], bound2: f64, k: usize, found: &mut Vec<(f64, u32)>) -> bool {
+        // One pass over the columns that the compiler can vectorize: every candidate is written,
+        // and the write position only advances for those in reach (branch-free compaction).
+        // A non-negative f64's bits order like the number, so (bits, index) pairs compare as
+        // plain integers, in the neighbour order (distance, then index): cheap to select on.
+        let n = self.xs.len();
+        self.keys.resize(n, (0, 0));
+        let (xs, ys, zs, ids) = (&self.xs[..n], &self.ys[..n], &self.zs[..n], &self.ids[..n]);
+        let keys = &mut self.keys[..n];
+        let mut m = 0;
+        for j in 0..n {
+            let d = [xs[j] - q[0], ys[j] - q[1], zs[j] - q[2]];
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            keys[m] = (d2.to_bits(), ids[j]);
+            m += (d2 < bound2) as usize;
+        }
+        if m < k {
+            return false;
+        }
+        let near = &mut self.keys[..m];
+        near.select_nth_unstable(k - 1);
+        let near = &mut near[..k];
+        near.sort_unstable();
+        found.clear();
+        found.extend(near.iter().map(|&(bits, i)| (f64::from_bits(bits), i)));
+        true
+    }
+}
+
+/// Inserts (d2, i) into the sorted best-`k` list `out` if it is among the `k` nearest so far
+/// (ordered by distance, then index).
 fn push_nearest(out: &mut Vec<(f64, u32)>, k: usize, d2: f64, i: u32) {
     if out.len() == k {
-        if d2 >= out[k - 1].0 {
+        if !nearer(&(d2, i), &out[k - 1]) {
             return;
         }
         out.pop();
     }
-    let at = out.partition_point(|e| e.0 <= d2);
+    let at = out.partition_point(|e| nearer(e, &(d2, i)));
     out.insert(at, (d2, i));
+}
+
+/// The neighbour order: by squared distance, ties by point index.
+fn nearer(a: &(f64, u32), b: &(f64, u32)) -> bool {
+    a.0 < b.0 || (a.0 == b.0 && a.1 < b.1)
 }
 
 fn bounds(points: &[Point3]) -> ([f64; 3], [f64; 3]) {
@@ -203,6 +395,33 @@ mod test {
             }
             let n = grid.count_within(q, 0.05);
             assert_eq!(n, brute.iter().filter(|&&d| d < 0.05 * 0.05).count(), "radius count at {qi}");
+        }
+    }
+
+    #[test]
+    fn all_points_knn_equals_brute_force_with_index_ties() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        // A cylinder wall (a surface cloud), planted far points, and exact duplicates (ties).
+        let mut pts: Vec<Point3> = (0..4000)
+            .map(|_| {
+                let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+                Point3::new(0.03 * a.cos(), 0.03 * a.sin(), rng.random_range(0.0..0.1))
+            })
+            .collect();
+        pts.extend((0..20).map(|_| Point3::new(rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5), 0.3)));
+        pts.extend(pts[..50].to_vec());
+        for k in [1, 8, 20] {
+            let grid = NeighborGrid::for_knn(&pts, k);
+            let fast: Vec<[(f64, u32); 2]> = grid.map_self_knn(k, |i, nn| {
+                assert_eq!(nn.len(), k, "point {i}");
+                [nn[0], nn[k - 1]]
+            });
+            for (i, q) in pts.iter().enumerate().step_by(13) {
+                let mut brute: Vec<(f64, u32)> =
+                    pts.iter().enumerate().map(|(j, p)| ((p - q).norm_squared(), j as u32)).collect();
+                brute.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                assert_eq!(fast[i], [brute[0], brute[k - 1]], "k {k}, point {i}");
+            }
         }
     }
 }

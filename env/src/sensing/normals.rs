@@ -1,7 +1,5 @@
 //! Surface normals by principal component analysis of each point's nearest neighbours.
 
-use rayon::prelude::*;
-
 use super::NeighborGrid;
 use crate::math::{Point3, Vector3};
 
@@ -10,18 +8,13 @@ use crate::math::{Point3, Vector3};
 /// With `viewpoint`, each normal is flipped to face it (a camera centre); otherwise the sign is
 /// the eigen solver's.
 pub fn estimate_normals(points: &[Point3], k: usize, viewpoint: Option<Point3>) -> Vec<Vector3> {
-    let grid = NeighborGrid::new(points);
-    points
-        .par_iter()
-        .map_init(Vec::new, |buf, p| {
-            grid.knn(p, k, buf);
-            let n = if buf.len() < 3 { Vector3::z() } else { least_variance_direction(points, buf) };
-            match viewpoint {
-                Some(v) if n.dot(&(v - p)) < 0.0 => -n,
-                _ => n,
-            }
-        })
-        .collect()
+    NeighborGrid::for_knn(points, k).map_self_knn(k, |i, nn| {
+        let n = if nn.len() < 3 { Vector3::z() } else { least_variance_direction(points, nn) };
+        match viewpoint {
+            Some(v) if n.dot(&(v - points[i])) < 0.0 => -n,
+            _ => n,
+        }
+    })
 }
 
 fn least_variance_direction(points: &[Point3], neighbours: &[(f64, u32)]) -> Vector3 {

@@ -9,15 +9,9 @@ use crate::math::Point3;
 /// Mean distance of each point to its `k` nearest neighbours, the point itself included (at
 /// distance 0) as Open3D's k-d tree returns it. Fewer than `k` points: all of them.
 pub fn mean_neighbor_distances(points: &[Point3], k: usize) -> Vec<f64> {
-    let grid = NeighborGrid::new(points);
-    points
-        .par_iter()
-        .map_init(Vec::new, |buf, p| {
-            grid.knn(p, k, buf);
-            // Summed nearest first, as Open3D sums its sorted k-NN distances.
-            buf.iter().map(|(d2, _)| d2.sqrt()).sum::<f64>() / buf.len() as f64
-        })
-        .collect()
+    // Summed nearest first, as Open3D sums its sorted k-NN distances.
+    NeighborGrid::for_knn(points, k)
+        .map_self_knn(k, |_, nn| nn.iter().map(|(d2, _)| d2.sqrt()).sum::<f64>() / nn.len() as f64)
 }
 
 /// Statistical outlier removal, Open3D's rule: with d̄ᵢ the mean distance to the k = `nb_neighbors`

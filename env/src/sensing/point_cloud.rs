@@ -6,6 +6,32 @@ use rayon::prelude::*;
 use super::{Camera, SensingError, TABLE_ID};
 use crate::math::{Point3, Real, Vector3};
 
+/// Largest box of voxels, per point, that down-sampling indexes densely rather than by sorting.
+const DENSE_VOXELS_PER_POINT: usize = 2;
+
+/// The points grouped by voxel: `order` lists point indices voxel after voxel (linear order,
+/// ascending within a voxel) and group g is `order[bounds[g]..bounds[g + 1]]`. A counting sort
+/// over the `volume` voxels of the box.
+fn group_dense(linear: &[usize], volume: usize) -> (Vec<usize>, Vec<usize>) {
+    let mut starts = vec![0u32; volume + 1];
+    for &v in linear {
+        starts[v + 1] += 1;
+    }
+    for v in 0..volume {
+        starts[v + 1] += starts[v];
+    }
+    let mut fill = starts.clone();
+    let mut order = vec![0usize; linear.len()];
+    for (i, &v) in linear.iter().enumerate() {
+        order[fill[v] as usize] = i;
+        fill[v] += 1;
+    }
+    let mut bounds: Vec<usize> =
+        (0..volume).filter(|&v| starts[v] < starts[v + 1]).map(|v| starts[v] as usize).collect();
+    bounds.push(linear.len());
+    (order, bounds)
+}
+
 /// A set of world points with optional normals.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PointCloud {
@@ -64,24 +90,44 @@ impl PointCloud {
             lo = lo.inf(p);
         }
         let lo = lo - Vector3::repeat(voxel * 0.5);
-        let mut keyed: Vec<([i64; 3], usize)> = self
+        let cells: Vec<[i64; 3]> = self
             .points
             .iter()
-            .enumerate()
-            .map(|(i, p)| {
+            .map(|p| {
                 let r = (p - lo) / voxel;
-                ([r.z.floor() as i64, r.y.floor() as i64, r.x.floor() as i64], i)
+                [r.z.floor() as i64, r.y.floor() as i64, r.x.floor() as i64]
             })
             .collect();
-        keyed.par_sort_unstable();
+        let mut hi = [0i64; 3];
+        for c in &cells {
+            for a in 0..3 {
+                hi[a] = hi[a].max(c[a]);
+            }
+        }
+        let dims = hi.map(|h| h as u128 + 1);
+        let volume = dims[0] * dims[1] * dims[2];
+        // Either way each voxel sums its points in index order, so both give the same bits.
+        let (order, bounds) = if volume <= (DENSE_VOXELS_PER_POINT * self.len() + 4096) as u128 {
+            let [_, ny, nx] = dims.map(|d| d as usize);
+            let linear: Vec<usize> =
+                cells.iter().map(|c| (c[0] as usize * ny + c[1] as usize) * nx + c[2] as usize).collect();
+            group_dense(&linear, volume as usize)
+        } else {
+            let mut keyed: Vec<([i64; 3], usize)> = cells.into_iter().zip(0..).collect();
+            keyed.par_sort_unstable();
+            let mut bounds: Vec<usize> = (0..keyed.len()).filter(|&j| j == 0 || keyed[j].0 != keyed[j - 1].0).collect();
+            bounds.push(keyed.len());
+            (keyed.into_iter().map(|e| e.1).collect(), bounds)
+        };
         let mut out = PointCloud::default();
         let with_normals = !self.normals.is_empty();
-        for group in keyed.chunk_by(|a, b| a.0 == b.0) {
+        for g in bounds.windows(2) {
+            let group = &order[g[0]..g[1]];
             let m = group.len() as Real;
-            let sum = group.iter().fold(Vector3::zeros(), |a, (_, i)| a + self.points[*i].coords);
+            let sum = group.iter().fold(Vector3::zeros(), |a, &i| a + self.points[i].coords);
             out.points.push(Point3::from(sum / m));
             if with_normals {
-                let n = group.iter().fold(Vector3::zeros(), |a, (_, i)| a + self.normals[*i]);
+                let n = group.iter().fold(Vector3::zeros(), |a, &i| a + self.normals[i]);
                 out.normals.push(n.try_normalize(1e-12).unwrap_or_else(Vector3::z));
             }
         }
@@ -176,4 +222,32 @@ pub fn split_by_instance(points: &[Point3], ids: &[u16], objects: usize) -> Vec<
         }
     }
     clouds
+}
+
+#[cfg(test)]
+mod test {
+    use rand::{Rng, SeedableRng};
+
+    use super::*;
+
+    #[test]
+    fn dense_and_sorted_voxel_grouping_give_the_same_bits() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let pts: Vec<Point3> = (0..5000)
+            .map(|_| Point3::new(rng.random_range(0.0..0.1), rng.random_range(0.0..0.1), rng.random_range(0.0..0.05)))
+            .collect();
+        let normals: Vec<Vector3> = (0..5000).map(|i| Vector3::new(1.0, i as f64, 2.0).normalize()).collect();
+        let dense = PointCloud { points: pts.clone(), normals: normals.clone() }.voxel_down_sample(0.004).unwrap();
+        // One far point above the rest leaves the anchor where it was but makes the box too big
+        // to index densely: the sorted path must give the same voxels, plus the far one last.
+        let far = Point3::new(0.05, 0.05, 1e4);
+        let (mut p2, mut n2) = (pts, normals);
+        p2.push(far);
+        n2.push(Vector3::z());
+        let sorted = PointCloud { points: p2, normals: n2 }.voxel_down_sample(0.004).unwrap();
+        assert_eq!(sorted.len(), dense.len() + 1);
+        assert_eq!(&sorted.points[..dense.len()], &dense.points[..]);
+        assert_eq!(&sorted.normals[..dense.len()], &dense.normals[..]);
+        assert_eq!(sorted.points[dense.len()], far);
+    }
 }
