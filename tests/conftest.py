@@ -37,3 +37,33 @@ def small_labels(tmp_path_factory) -> str:
     out = tmp_path_factory.mktemp("labels") / "test_0000.npz"
     label(SHIPPED_SCENE, out, candidates=200, trials=3, seed=0, progress=False)
     return os.fspath(out)
+
+
+@pytest.fixture(scope="session")
+def execute_top():
+    """A function that executes each object's best grasps of a prediction on the shipped scene
+    test_0000 in rapier and returns the outcome of every trial (bool array)."""
+    import numpy as np
+    from r2s2r.scenes import describe
+    from r2s2r.sim import simulate_grasp
+
+    from agents.evaluate import ranked
+
+    objects = len(describe(SHIPPED_SCENE)["objects"])
+
+    def run(prediction: dict, per_object: int = 2, seeds: tuple[int, ...] = (1000, 1001, 1002)) -> np.ndarray:
+        """The top ``per_object`` grasps of every object (instance ids 1..n), each run once per
+        seed with the labeller's planner noise, aimed at that object."""
+        out = []
+        for oid in range(1, objects + 1):
+            chosen = ranked(prediction, oid)[:per_object]
+            # A network that finds no grasp on an object has failed there, as evaluate counts it.
+            out += [False] * ((per_object - len(chosen)) * len(seeds))
+            for i in chosen:
+                pose, width = prediction["poses"][i], prediction["widths"][i]
+                out += [
+                    bool(simulate_grasp(SHIPPED_SCENE, "panda", pose, width, oid - 1, s)["is_success"]) for s in seeds
+                ]
+        return np.asarray(out)
+
+    return run
