@@ -164,3 +164,39 @@ def test_predict_observation_skips_table_and_background(tmp_path):
     assert np.array_equal(g["poses"], again["poses"])
     del obs["segmentation"]
     assert np.all(predict_observation(model, obs, max_grasps=5)["object_ids"] == 0)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured 0.22 executed vs chance 0.525 (untrained 0.0): after 150 steps the heads are "
+    "near constant (every grasp approaches (-0.07, 0.04, -1), width bin 3, scores 0.024-0.028); open, see issue 8",
+)
+def test_overfit_grasps_beat_chance_when_executed(small_labels, tmp_path, execute_top):
+    """The fitted model's top 2 grasps per object, predicted from the label file's own cloud,
+    through the planner's collision filter as evaluate runs CGN, and executed in rapier (3
+    planner-noise seeds each), succeed more often than a labelled candidate drawn uniformly at
+    random, whose success rate is the file's mean of ``mean_success`` (each candidate's trials ran
+    through the same simulator and noise). A random network must not pass.
+    """
+    from r2s2r.sensing import voxel_down_sample
+    from r2s2r.sim import cloud_collisions
+
+    data = load_labels(small_labels)
+    chance = float(np.mean(data["mean_success"]))
+    margin = 0.15  # about one standard error of a rate over 12 grasps
+    # evaluate.drop_colliding's settings: 4 mm voxels, 5 points inside the gripper make a collision.
+    cloud = voxel_down_sample(data["cloud_points"].astype(np.float64), 0.004)["points"]
+
+    def rate(net):
+        g = predict(net, data["cloud_points"], data["cloud_ids"], max_grasps=2048, seed=1)
+        hit = cloud_collisions("panda", g["poses"], g["widths"], cloud, 5)
+        return float(execute_top({k: v[~hit] for k, v in g.items()}).mean())
+
+    out = tmp_path / "cgn.pt"
+    train(TrainArgs(labels=[small_labels], out=os.fspath(out), steps=150, lr=3e-3, config=SMALL, log_every=10))
+    torch.manual_seed(0)
+    untrained = rate(ContactGraspNet(SMALL).eval())
+    trained = rate(load(out))
+    print(f"executed success: trained {trained:.3f}, untrained {untrained:.3f}, chance {chance:.3f}")
+    assert untrained < chance + margin, (untrained, chance)
+    assert trained >= chance + margin, (trained, untrained, chance)

@@ -234,3 +234,32 @@ def test_predict_observation_gives_grasps_on_the_observed_objects(overfit, tmp_p
         centre = 0.5 * (p.min(0) + p.max(0))
         tcp = out["poses"][out["object_ids"] == i, :3, 3]
         assert np.all(np.abs(tcp - centre) <= 0.15 + 1e-9)  # inside that object's 30 cm grid
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured 0.06 executed vs chance 0.525 (untrained 0.0): top voxels sit on or next to positives, "
+    "but at the voxel centre even the annotated rotation and width collide (0.17) where the candidate's "
+    "own pose succeeds (0.92); open, see issue 8",
+)
+def test_overfit_grasps_beat_chance_when_executed(overfit, small_labels, execute_top):
+    """The fitted model's top 2 grasps per object, predicted from the label file's own grids and
+    executed in rapier (3 planner-noise seeds each), succeed more often than a labelled candidate
+    drawn uniformly at random, whose success rate is the file's mean of ``mean_success`` (each
+    candidate's trials ran through the same simulator and noise). A random network must not pass.
+    """
+    d = read_label_file(small_labels)
+    ids = np.arange(1, len(d["grids"]) + 1)  # instance ids, as evaluate ranks them
+    chance = float(np.mean(d["mean_success"]))
+    margin = 0.15  # about one standard error of a rate over 12 grasps
+
+    def rate(net):
+        out = predict(net, d["grids"], d["origins"], d["voxel_size"], ids, max_grasps=10_000)
+        return float(execute_top(out).mean())
+
+    torch.manual_seed(0)
+    untrained = rate(VGN(SMALL).eval())
+    trained = rate(load(overfit["out"]))
+    print(f"executed success: trained {trained:.3f}, untrained {untrained:.3f}, chance {chance:.3f}")
+    assert untrained < chance + margin, (untrained, chance)
+    assert trained >= chance + margin, (trained, untrained, chance)
