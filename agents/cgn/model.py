@@ -6,9 +6,11 @@ first level's centroids, and heads for contact success, baseline, approach and w
 Centroid counts, neighbourhood sizes and widths are config fields so that a small model trains
 on one CPU core. Sampling, ball query and grouping are torch ops; no custom kernels.
 
-Two departures from the paper, both for small-budget training: LayerNorm instead of BatchNorm
-(batch 1, and eval computes the same function as training), and the last feature-propagation
-level also sees its points' centred xyz.
+One departure from the paper, for small-budget training: the last feature-propagation level also
+sees its points' centred xyz. Normalisation is the paper's BatchNorm, over every point (and ball
+member) of the batch: with LayerNorm, which normalises each point on its own, nothing keeps the
+points' features apart, and a network fitted to one scene's few positive contacts collapsed to one
+score, approach and width for every point.
 """
 
 from __future__ import annotations
@@ -103,13 +105,21 @@ def ball_query(d2: torch.Tensor, radius: float, k: int) -> torch.Tensor:
     return torch.where(idx == n, idx[..., :1], idx)
 
 
+class PointBatchNorm(nn.BatchNorm1d):
+    """BatchNorm of the last (channel) axis over all leading axes: PointNet++'s BatchNorm2d over
+    batch, centroids and ball members, for channels-last tensors."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return super().forward(x.reshape(-1, x.shape[-1])).reshape(x.shape)
+
+
 def mlp(widths: tuple[int, ...], c_in: int) -> nn.Sequential:
-    """Shared point-wise MLP (Linear-LayerNorm-ReLU per layer)."""
+    """Shared point-wise MLP (Linear-BatchNorm-ReLU per layer)."""
     layers: list[nn.Module] = []
     for c in widths:
-        # LayerNorm where the paper has BatchNorm: per point, so training (batch 1) and
-        # inference compute the same function and no running statistics are needed.
-        layers += [nn.Linear(c_in, c), nn.LayerNorm(c), nn.ReLU()]
+        # BatchNorm as the paper: each channel is normalised across the points, which keeps the
+        # points' features apart (LayerNorm, per point, let them collapse to one vector).
+        layers += [nn.Linear(c_in, c), PointBatchNorm(c), nn.ReLU()]
         c_in = c
     return nn.Sequential(*layers)
 
