@@ -168,8 +168,9 @@ def test_predict_observation_skips_table_and_background(tmp_path):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured 0.22 executed vs chance 0.525 (untrained 0.0): after 150 steps the heads are "
-    "near constant (every grasp approaches (-0.07, 0.04, -1), width bin 3, scores 0.024-0.028); open, see issue 8",
+    reason="measured 0.22 executed vs chance 0.525 (untrained 0.03): with BatchNorm the heads no longer "
+    "collapse (scores 0.001-0.4, approaches and widths vary), but only 2-3 of 512 predicted points per step "
+    "are positive and at the top-scored points the approach is 30-100 deg off; open, see issue 8",
 )
 def test_overfit_grasps_beat_chance_when_executed(small_labels, tmp_path, execute_top):
     """The fitted model's top 2 grasps per object, predicted from the label file's own cloud,

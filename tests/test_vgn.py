@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
+from r2s2r.label import load_labels
 
 from agents.vgn import (
     VGN,
@@ -238,9 +239,9 @@ def test_predict_observation_gives_grasps_on_the_observed_objects(overfit, tmp_p
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured 0.06 executed vs chance 0.525 (untrained 0.0): top voxels sit on or next to positives, "
-    "but at the voxel centre even the annotated rotation and width collide (0.17) where the candidate's "
-    "own pose succeeds (0.92); open, see issue 8",
+    reason="measured 0.17 executed vs chance 0.525 (untrained 0.0) with nearest-object attribution and "
+    "closing-axis centring (0.06 without): most failures are collisions on approach and wide grasps; "
+    "open, see issue 8",
 )
 def test_overfit_grasps_beat_chance_when_executed(overfit, small_labels, execute_top):
     """The fitted model's top 2 grasps per object, predicted from the label file's own grids and
@@ -252,9 +253,15 @@ def test_overfit_grasps_beat_chance_when_executed(overfit, small_labels, execute
     ids = np.arange(1, len(d["grids"]) + 1)  # instance ids, as evaluate ranks them
     chance = float(np.mean(d["mean_success"]))
     margin = 0.15  # about one standard error of a rate over 12 grasps
+    raw = load_labels(small_labels)
+    cloud, cloud_ids = raw["cloud_points"], raw["cloud_ids"]
 
     def rate(net):
-        out = predict(net, d["grids"], d["origins"], d["voxel_size"], ids, max_grasps=10_000)
+        # The label file's cloud attributes each grasp to the object nearest its TCP and centres
+        # the TCP between the fingers, as predict_observation does with the observed cloud.
+        out = predict(
+            net, d["grids"], d["origins"], d["voxel_size"], ids, max_grasps=10_000, points=cloud, point_ids=cloud_ids
+        )
         return float(execute_top(out).mean())
 
     torch.manual_seed(0)

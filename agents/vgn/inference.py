@@ -80,6 +80,62 @@ def max_filter4(vol: np.ndarray) -> np.ndarray:
     return F.max_pool3d(t, kernel_size=4, stride=1)[0, 0].numpy()
 
 
+TABLE_ID = 65535
+FINGER_DEPTH = 0.05  # VGN's finger depth: points up to this far behind the TCP lie between the fingers
+FINGER_HALF_THICKNESS = 0.01  # half the Panda fingertip's extent across the closing axis, m
+
+
+def centre_on_closing_axis(poses: np.ndarray, widths: np.ndarray, points: np.ndarray, voxel_size: float) -> np.ndarray:
+    """Poses with each TCP moved along its closing axis (x) to the middle of the points between its
+    fingers, by at most one voxel.
+
+    VGN puts a grasp's TCP at a voxel centre, up to half a voxel (3.75 mm) per axis from where the
+    annotated grasp had it; for the tight grasps of r2s2r's antipodal candidates (a few mm of
+    clearance per finger) that offset along the closing axis puts a finger into the object
+    (test_0000: the labels' own positives succeed 0.89 at their poses, 0.62 at voxel centres). The
+    points between the open fingers say where the grasped part is; the rotation is unchanged.
+    """
+    out = poses.copy()
+    for g in range(len(poses)):
+        rot, tcp = poses[g, :3, :3], poses[g, :3, 3]
+        local = (points - tcp) @ rot  # point coordinates in the grasp frame
+        half = 0.5 * widths[g] + voxel_size
+        inside = (
+            (np.abs(local[:, 0]) <= half)
+            & (np.abs(local[:, 1]) <= FINGER_HALF_THICKNESS)
+            & (local[:, 2] >= -FINGER_DEPTH)
+            & (local[:, 2] <= 0.5 * voxel_size)
+        )
+        if not inside.any():
+            continue
+        x = local[inside, 0]
+        shift = np.clip(0.5 * (x.min() + x.max()), -voxel_size, voxel_size)
+        out[g, :3, 3] = tcp + shift * rot[:, 0]
+    return out
+
+
+def nearest_object(
+    tcp: np.ndarray, points: np.ndarray, point_ids: np.ndarray, grid_ids: np.ndarray, lo: np.ndarray, hi: np.ndarray
+) -> np.ndarray:
+    """Instance id (G,) of the object nearest each TCP (G,3) among the objects whose grid (corners
+    ``lo``, ``hi`` per id in ``grid_ids``) contains the TCP; 0 where none does."""
+    best = np.full(len(tcp), np.inf)
+    out = np.zeros(len(tcp), np.int64)
+    for k, a, b in zip(grid_ids, lo, hi, strict=True):
+        p = points[point_ids == k]
+        inside = np.all((tcp >= a) & (tcp <= b), axis=1)
+        if not len(p) or not inside.any():
+            continue
+        d = np.full(len(tcp), np.inf)
+        for s in range(0, len(tcp), 256):  # chunks keep the distance matrix small
+            d2 = ((tcp[s : s + 256, None, :] - p[None]) ** 2).sum(-1)
+            d[s : s + 256] = d2.min(1)
+        d[~inside] = np.inf
+        closer = d < best
+        best[closer], out[closer] = d[closer], k
+    return out
+
+
 def select(
     quality: np.ndarray,
     quat: np.ndarray,
@@ -123,6 +179,8 @@ def predict(
     max_width: float = 0.08,
     surface_mask: str = "observed",
     batch: int = 8,
+    points=None,
+    point_ids=None,
 ) -> dict[str, np.ndarray]:
     """Grasps of grids (n,R,R,R) with minimum corners ``origins`` (n,3), best first.
 
@@ -130,6 +188,11 @@ def predict(
     (default: VGN's 1 cm to the Panda's 8 cm opening; VGN used 7 cm); ``surface_mask`` "observed"
     or "vgn" (module docstring). Returns ``poses`` (G,4,4) f8 in the r2s2r grasp frame (TCP at the voxel
     centre), ``widths`` (G,) m, ``scores`` (G,), ``object_ids`` (G,) i8 (the grid's id, 0 if None).
+
+    With the observed cloud ``points`` (N,3) and its instance ids ``point_ids`` (N,), each grasp's
+    TCP is centred along its closing axis on the object points between the fingers
+    (:func:`centre_on_closing_axis`) and the grasp is given to the nearest object whose grid holds
+    its TCP (:func:`nearest_object`) instead of always the grid's own.
     """
     torch.set_num_threads(1)
     r = model.cfg.resolution
@@ -150,6 +213,13 @@ def predict(
     if ids.shape != (n,):
         raise ValueError(f"object_ids: shape {ids.shape}, expected ({n},)")
     model.eval()
+    if points is not None:
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        point_ids = np.asarray(point_ids, dtype=np.int64).reshape(-1)
+        if point_ids.shape != (len(points),):
+            raise ValueError(f"point_ids: shape {point_ids.shape}, expected ({len(points)},) like points")
+        on_object = (point_ids != 0) & (point_ids != TABLE_ID)
+        points, point_ids = points[on_object], point_ids[on_object]
     poses, widths, scores, out_ids = [], [], [], []
     for s in range(0, n, batch):
         ql, qt, wd = model(torch.from_numpy(grids[s : s + batch])[:, None])
@@ -177,18 +247,24 @@ def predict(
     cat = lambda xs, shape: np.concatenate(xs) if xs else np.zeros(shape)  # noqa: E731
     poses, widths = cat(poses, (0, 4, 4)), cat(widths, (0,))
     scores, out_ids = cat(scores, (0,)), cat(out_ids, (0,)).astype(np.int64)
+    if points is not None and len(points) and len(poses):
+        poses = centre_on_closing_axis(poses, widths, points, voxel_size)
+        # Among the grids that hold the TCP (the grid's own always does), the nearest object owns it.
+        near = nearest_object(poses[:, :3, 3], points, point_ids, ids, origins, origins + r * voxel_size)
+        out_ids = np.where(near != 0, near, out_ids)
     order = np.argsort(-scores, kind="stable")[:max_grasps]
     return {"poses": poses[order], "widths": widths[order], "scores": scores[order], "object_ids": out_ids[order]}
 
 
 def predict_observation(model: VGN, obs: dict, *, size: float = 0.30, **kw) -> dict[str, np.ndarray]:
     """Grasps from a depth observation: one 40³ grid per observed object, centred on its points'
-    bounding box (the paper's evaluation), fused by ``r2s2r.sensing.tsdf``.
+        bounding box (the paper's evaluation), fused by ``r2s2r.sensing.tsdf``.
 
-    ``obs`` holds ``depth`` (K,H,W) m, ``segmentation`` or ``masks`` (K,H,W) u16 instance ids
-    (object index + 1; 0 background, 65535 table), ``intrinsics`` (K,3,3), ``extrinsics`` (K,4,4)
-    camera to world. ``object_ids`` of the result are those **instance ids** (object index + 1).
-    ``kw`` goes to :func:`predict`.
+        ``obs`` holds ``depth`` (K,H,W) m, ``segmentation`` or ``masks`` (K,H,W) u16 instance ids
+        (object index + 1; 0 background, 65535 table), ``intrinsics`` (K,3,3), ``extrinsics`` (K,4,4)
+        camera to world. ``object_ids`` of the result are **instance ids** (object index + 1) of the object
+    nearest each grasp's TCP in the fused cloud.
+        ``kw`` goes to :func:`predict`.
     """
     from r2s2r import sensing
 
@@ -212,4 +288,8 @@ def predict_observation(model: VGN, obs: dict, *, size: float = 0.30, **kw) -> d
         origins.append(t["origin"])
         voxel = float(t["voxel_size"])
     grids = np.asarray(grids, np.float32).reshape(-1, r, r, r)
+    # The union over the grids is one scene-wide set of grasps: a grasp in one object's grid that
+    # lies on a neighbour (the grids overlap) is the neighbour's grasp, so it is attributed by the
+    # observed cloud, and its TCP centred between the fingers on that cloud.
+    kw = {"points": points, "point_ids": point_ids, **kw}
     return predict(model, grids, np.asarray(origins).reshape(-1, 3), voxel, ids.astype(np.int64), **kw)
