@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
+from r2s2r.label import load_labels
 
 from agents.vgn import (
     VGN,
@@ -234,3 +235,38 @@ def test_predict_observation_gives_grasps_on_the_observed_objects(overfit, tmp_p
         centre = 0.5 * (p.min(0) + p.max(0))
         tcp = out["poses"][out["object_ids"] == i, :3, 3]
         assert np.all(np.abs(tcp - centre) <= 0.15 + 1e-9)  # inside that object's 30 cm grid
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured 0.17 executed vs chance 0.525 (untrained 0.0) with nearest-object attribution and "
+    "closing-axis centring (0.06 without): most failures are collisions on approach and wide grasps; "
+    "open, see issue 8",
+)
+def test_overfit_grasps_beat_chance_when_executed(overfit, small_labels, execute_top):
+    """The fitted model's top 2 grasps per object, predicted from the label file's own grids and
+    executed in rapier (3 planner-noise seeds each), succeed more often than a labelled candidate
+    drawn uniformly at random, whose success rate is the file's mean of ``mean_success`` (each
+    candidate's trials ran through the same simulator and noise). A random network must not pass.
+    """
+    d = read_label_file(small_labels)
+    ids = np.arange(1, len(d["grids"]) + 1)  # instance ids, as evaluate ranks them
+    chance = float(np.mean(d["mean_success"]))
+    margin = 0.15  # about one standard error of a rate over 12 grasps
+    raw = load_labels(small_labels)
+    cloud, cloud_ids = raw["cloud_points"], raw["cloud_ids"]
+
+    def rate(net):
+        # The label file's cloud attributes each grasp to the object nearest its TCP and centres
+        # the TCP between the fingers, as predict_observation does with the observed cloud.
+        out = predict(
+            net, d["grids"], d["origins"], d["voxel_size"], ids, max_grasps=10_000, points=cloud, point_ids=cloud_ids
+        )
+        return float(execute_top(out).mean())
+
+    torch.manual_seed(0)
+    untrained = rate(VGN(SMALL).eval())
+    trained = rate(load(overfit["out"]))
+    print(f"executed success: trained {trained:.3f}, untrained {untrained:.3f}, chance {chance:.3f}")
+    assert untrained < chance + margin, (untrained, chance)
+    assert trained >= chance + margin, (trained, untrained, chance)
