@@ -25,6 +25,10 @@ pub const MIN_DEPTH: f64 = 1e-4;
 /// Image rows per parallel band.
 const BAND: usize = 8;
 
+/// Triangles whose pixel rectangle is narrower than this test every pixel of a row instead of
+/// bounding the row's span first.
+const NARROW: usize = 8;
+
 /// `Raster::triangle` of pixels that see nothing.
 pub(crate) const NO_HIT: u32 = u32::MAX;
 
@@ -326,11 +330,8 @@ pub(crate) fn rasterize(
                             let rows = edges.map(|e| e.b * vf + e.c);
                             let wrow = plane[1] * vf + plane[2];
                             let o = (v - top) * w;
-                            let Some(sp) = span(edges, &rows, rect) else { continue };
-                            let (lo, hi) = sp.outer;
-                            let (ilo, ihi) = if sp.inner.0 <= sp.inner.1 { sp.inner } else { (hi + 1, hi) };
-                            let test = |u: i64, best: &mut [f64], tout: &mut [u32]| {
-                                let (u, uf) = (u as usize, u as f64);
+                            let test = |u: usize, best: &mut [f64], tout: &mut [u32]| {
+                                let uf = u as f64;
                                 if edges[0].inside(uf, rows[0])
                                     && edges[1].inside(uf, rows[1])
                                     && edges[2].inside(uf, rows[2])
@@ -342,8 +343,19 @@ pub(crate) fn rasterize(
                                     }
                                 }
                             };
+                            // A few pixels wide (most triangles of a fine mesh): testing each pixel
+                            // costs less than the span's three divisions.
+                            if rect.u1 - rect.u0 < NARROW {
+                                for u in rect.u0..=rect.u1 {
+                                    test(u, &mut best, tout);
+                                }
+                                continue;
+                            }
+                            let Some(sp) = span(edges, &rows, rect) else { continue };
+                            let (lo, hi) = sp.outer;
+                            let (ilo, ihi) = if sp.inner.0 <= sp.inner.1 { sp.inner } else { (hi + 1, hi) };
                             for u in lo..ilo.min(hi + 1) {
-                                test(u, &mut best, tout);
+                                test(u as usize, &mut best, tout);
                             }
                             // Certainly inside: only the depth test is left.
                             if ilo <= ihi {
@@ -362,7 +374,7 @@ pub(crate) fn rasterize(
                                 }
                             }
                             for u in (ihi + 1).max(ilo)..=hi {
-                                test(u, &mut best, tout);
+                                test(u as usize, &mut best, tout);
                             }
                         }
                     }
