@@ -7,11 +7,10 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::npz::{NpyArray, npz_bytes, parse_npz};
-use super::point_cloud::fuse_views_where;
-use super::{BACKGROUND_ID, TABLE_ID};
+use super::point_cloud::object_points;
 use super::{
     Camera, CameraRig, Intrinsics, NoiseModel, PointCloud, Renderer, SensingError, Tsdf, TsdfParams, apply_noise,
-    fuse_views, remove_statistical_outliers, split_by_instance, view_seed,
+    fuse_views, remove_statistical_outliers, view_seed,
 };
 use crate::math::Point3;
 use crate::scene::Scene;
@@ -135,13 +134,10 @@ impl Observation {
     /// One fused, filtered world-frame cloud per object (entry i is instance id i + 1); objects
     /// no view saw get empty clouds.
     pub fn object_clouds(&self, objects: usize, params: &ObjectCloudParams) -> Result<Vec<PointCloud>, SensingError> {
-        // Table and background pixels would be dropped by the split anyway: skip them up front.
-        let (pts, ids) = fuse_views_where(&self.depth, &self.masks, &self.cameras, |id| {
-            id != TABLE_ID && id != BACKGROUND_ID && (id as usize) <= objects
-        })?;
-        split_by_instance(&pts, &ids, objects)
+        object_points(&self.depth, &self.masks, &self.cameras, objects)?
             .into_par_iter()
-            .map(|cloud| {
+            .map(|points| {
+                let cloud = PointCloud::from_points(points);
                 let cloud = if params.voxel > 0.0 { cloud.voxel_down_sample(params.voxel)? } else { cloud };
                 if params.nb_neighbors == 0 {
                     return Ok(cloud);

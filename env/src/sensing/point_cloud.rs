@@ -90,12 +90,14 @@ impl PointCloud {
             lo = lo.inf(p);
         }
         let lo = lo - Vector3::repeat(voxel * 0.5);
+        // Offsets from `lo` are at least half a voxel, so truncation is the floor (and cheaper:
+        // without SSE4.1, `floor` is a library call).
         let cells: Vec<[i64; 3]> = self
             .points
             .iter()
             .map(|p| {
                 let r = (p - lo) / voxel;
-                [r.z.floor() as i64, r.y.floor() as i64, r.x.floor() as i64]
+                [r.z as i64, r.y as i64, r.x as i64]
             })
             .collect();
         let mut hi = [0i64; 3];
@@ -106,7 +108,6 @@ impl PointCloud {
         }
         let dims = hi.map(|h| h as u128 + 1);
         let volume = dims[0] * dims[1] * dims[2];
-        // Either way each voxel sums its points in index order, so both give the same bits.
         let (order, bounds) = if volume <= (DENSE_VOXELS_PER_POINT * self.len() + 4096) as u128 {
             let [_, ny, nx] = dims.map(|d| d as usize);
             let linear: Vec<usize> =
@@ -210,6 +211,67 @@ pub(crate) fn fuse_views_where(
         ids.extend(i);
     }
     Ok((pts, ids))
+}
+
+/// The world points of objects 1..=`objects` seen in the views, one list per object (entry i
+/// holds id i + 1), in view, row and column order: [`fuse_views`] then [`split_by_instance`] in
+/// one pass, without the fused cloud in between.
+pub(crate) fn object_points(
+    depths: &[Vec<f32>],
+    masks: &[Vec<u16>],
+    cameras: &[Camera],
+    objects: usize,
+) -> Result<Vec<Vec<Point3>>, SensingError> {
+    if depths.len() != cameras.len() || masks.len() != cameras.len() {
+        return Err(SensingError::Shape {
+            what: "views (depths, masks)".into(),
+            expected: cameras.len(),
+            got: depths.len().min(masks.len()),
+        });
+    }
+    for ((d, m), c) in depths.iter().zip(masks).zip(cameras) {
+        let n = c.intrinsics.pixels();
+        if d.len() != n {
+            return Err(SensingError::Shape { what: "depth image".into(), expected: n, got: d.len() });
+        }
+        if m.len() != n {
+            return Err(SensingError::Shape { what: "mask".into(), expected: n, got: m.len() });
+        }
+    }
+    // Bands of rows of every view, each sorting its object pixels into per-object buckets.
+    const ROWS: usize = 16;
+    let tasks: Vec<(usize, usize)> = cameras
+        .iter()
+        .enumerate()
+        .flat_map(|(view, c)| (0..c.intrinsics.height.div_ceil(ROWS)).map(move |b| (view, b * ROWS)))
+        .collect();
+    let buckets: Vec<Vec<Vec<Point3>>> = tasks
+        .par_iter()
+        .map(|&(view, top)| {
+            let (camera, depth, mask) = (&cameras[view], &depths[view], &masks[view]);
+            let k = camera.intrinsics;
+            let mut out = vec![Vec::new(); objects];
+            for v in top..(top + ROWS).min(k.height) {
+                for u in 0..k.width {
+                    let (z, id) = (depth[v * k.width + u], mask[v * k.width + u] as usize);
+                    if id >= 1 && id <= objects && id != TABLE_ID as usize && z.is_finite() && z > 0.0 {
+                        out[id - 1].push(camera.back_project(u as Real, v as Real, z as Real));
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    Ok((0..objects)
+        .into_par_iter()
+        .map(|i| {
+            let mut points = Vec::with_capacity(buckets.iter().map(|b| b[i].len()).sum());
+            for b in &buckets {
+                points.extend_from_slice(&b[i]);
+            }
+            points
+        })
+        .collect())
 }
 
 /// Splits a labelled cloud into one cloud per object: entry i holds the points with id i + 1.
