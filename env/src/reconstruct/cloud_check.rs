@@ -86,9 +86,15 @@ pub fn check_cloud(points: &[Point3], params: &CloudCheckParams) -> Result<Cloud
     Ok(CloudVerdict::Use { points: filtered, note: None })
 }
 
+/// Neighbours per point that [`pieces`] links (those nearer than the link distance).
+const LINKS: usize = 8;
+
 /// Connected pieces of the graph linking each point to its neighbours within `link`, largest first.
 fn pieces(points: &[Point3], link: f64) -> Vec<Vec<usize>> {
-    let grid = NeighborGrid::new(points);
+    // The neighbour lists in parallel; the union-find that joins them is cheap and serial.
+    let near: Vec<[u32; LINKS]> = NeighborGrid::for_knn(points, LINKS).map_self_knn(LINKS, |i, nn| {
+        std::array::from_fn(|j| nn.get(j).filter(|e| e.0 < link * link).map_or(i as u32, |e| e.1))
+    });
     let mut parent: Vec<usize> = (0..points.len()).collect();
     fn find(p: &mut [usize], mut x: usize) -> usize {
         while p[x] != x {
@@ -97,15 +103,11 @@ fn pieces(points: &[Point3], link: f64) -> Vec<Vec<usize>> {
         }
         x
     }
-    let mut out = Vec::new();
-    for (i, p) in points.iter().enumerate() {
-        grid.knn(p, 8, &mut out);
-        for &(d2, j) in &out {
-            if d2 < link * link {
-                let (a, b) = (find(&mut parent, i), find(&mut parent, j as usize));
-                if a != b {
-                    parent[a.max(b)] = a.min(b);
-                }
+    for (i, links) in near.iter().enumerate() {
+        for &j in links {
+            let (a, b) = (find(&mut parent, i), find(&mut parent, j as usize));
+            if a != b {
+                parent[a.max(b)] = a.min(b);
             }
         }
     }
