@@ -399,6 +399,19 @@ mod test {
     }
 
     #[test]
+    fn all_points_knn_of_degenerate_clouds_is_defined() {
+        let none: Vec<Point3> = Vec::new();
+        assert!(NeighborGrid::for_knn(&none, 5).map_self_knn(5, |_, nn| nn.len()).is_empty());
+        // Fewer points than k: every point gets all of them.
+        let few = vec![Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 2.0, 0.0)];
+        assert_eq!(NeighborGrid::for_knn(&few, 5).map_self_knn(5, |_, nn| nn.len()), vec![3, 3, 3]);
+        // All in one spot: every neighbour at distance 0, the lowest indices first.
+        let same = vec![Point3::new(0.1, 0.2, 0.3); 40];
+        let got = NeighborGrid::for_knn(&same, 4).map_self_knn(4, |_, nn| [nn[0].1, nn[3].1, nn[3].0.to_bits() as u32]);
+        assert!(got.iter().all(|g| *g == [0, 3, 0]), "{got:?}");
+    }
+
+    #[test]
     fn all_points_knn_equals_brute_force_with_index_ties() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         // A cylinder wall (a surface cloud), planted far points, and exact duplicates (ties).
