@@ -40,6 +40,19 @@ def small_labels(tmp_path_factory) -> str:
 
 
 @pytest.fixture(scope="session")
+def dense_labels(tmp_path_factory) -> str:
+    """Labels of the shipped scene test_0000 (ground truth, Panda): 800 candidates x 3 trials, seed 0.
+
+    Contact-GraspNet is trained on dense labels: with 200 candidates only 2-3 of its predicted
+    points per step lie within 5 mm of a positive contact, too few to fit the approach."""
+    from r2s2r.label import label
+
+    out = tmp_path_factory.mktemp("dense_labels") / "test_0000.npz"
+    label(SHIPPED_SCENE, out, candidates=800, trials=3, seed=0, progress=False)
+    return os.fspath(out)
+
+
+@pytest.fixture(scope="session")
 def execute_top():
     """A function that executes each object's best grasps of a prediction on the shipped scene
     test_0000 in rapier and returns the outcome of every trial (bool array)."""

@@ -166,13 +166,15 @@ def test_predict_observation_skips_table_and_background(tmp_path):
     assert np.all(predict_observation(model, obs, max_grasps=5)["object_ids"] == 0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured 0.22 executed vs chance 0.525 (untrained 0.03): with BatchNorm the heads no longer "
-    "collapse (scores 0.001-0.4, approaches and widths vary), but only 2-3 of 512 predicted points per step "
-    "are positive and at the top-scored points the approach is 30-100 deg off; open, see issue 8",
-)
-def test_overfit_grasps_beat_chance_when_executed(small_labels, tmp_path, execute_top):
+# The executed overfit needs dense supervision: with the 200-candidate labels and 2048 input points
+# only 2-3 predicted points per step are positive and the approach stays 30-100 deg off (executed
+# 0.22); 800 candidates and 4096 points (1024 predicted) give ~20 per step. Measured on test_0000:
+# 150 steps 0.19, 400 steps at 2048 points 0.39, 600 steps 0.42, 400 steps at 4096 points 0.69.
+DENSE = CGNConfig(input_points=4096, npoint=(1024, 256, 64), nsample=((8, 16, 32),) * 3)
+DENSE_STEPS = 400
+
+
+def test_overfit_grasps_beat_chance_when_executed(dense_labels, tmp_path, execute_top):
     """The fitted model's top 2 grasps per object, predicted from the label file's own cloud,
     through the planner's collision filter as evaluate runs CGN, and executed in rapier (3
     planner-noise seeds each), succeed more often than a labelled candidate drawn uniformly at
@@ -182,7 +184,7 @@ def test_overfit_grasps_beat_chance_when_executed(small_labels, tmp_path, execut
     from r2s2r.sensing import voxel_down_sample
     from r2s2r.sim import cloud_collisions
 
-    data = load_labels(small_labels)
+    data = load_labels(dense_labels)
     chance = float(np.mean(data["mean_success"]))
     margin = 0.15  # about one standard error of a rate over 12 grasps
     # evaluate.drop_colliding's settings: 4 mm voxels, 5 points inside the gripper make a collision.
@@ -194,9 +196,9 @@ def test_overfit_grasps_beat_chance_when_executed(small_labels, tmp_path, execut
         return float(execute_top({k: v[~hit] for k, v in g.items()}).mean())
 
     out = tmp_path / "cgn.pt"
-    train(TrainArgs(labels=[small_labels], out=os.fspath(out), steps=150, lr=3e-3, config=SMALL, log_every=10))
+    train(TrainArgs(labels=[dense_labels], out=os.fspath(out), steps=DENSE_STEPS, lr=3e-3, config=DENSE))
     torch.manual_seed(0)
-    untrained = rate(ContactGraspNet(SMALL).eval())
+    untrained = rate(ContactGraspNet(DENSE).eval())
     trained = rate(load(out))
     print(f"executed success: trained {trained:.3f}, untrained {untrained:.3f}, chance {chance:.3f}")
     assert untrained < chance + margin, (untrained, chance)
