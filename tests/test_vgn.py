@@ -241,7 +241,8 @@ def test_predict_observation_gives_grasps_on_the_observed_objects(overfit, tmp_p
     strict=True,
     reason="measured 0.17 executed vs chance 0.525 (untrained 0.0) with nearest-object attribution and "
     "closing-axis centring (0.06 without): most failures are collisions on approach and wide grasps; "
-    "open, see issue 8",
+    "width bias started at 6 voxels 0.19; VGN-style labels (400 x 3, chance 0.39, all 8 cm wide) 0.08, "
+    "the quality map does not fit them in 100 steps; open, see issue 8",
 )
 def test_overfit_grasps_beat_chance_when_executed(overfit, small_labels, execute_top):
     """The fitted model's top 2 grasps per object, predicted from the label file's own grids and
