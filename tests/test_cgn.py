@@ -169,9 +169,9 @@ def test_predict_observation_skips_table_and_background(tmp_path):
 # The executed overfit needs dense supervision: with the 200-candidate labels and 2048 input points
 # only 2-3 predicted points per step are positive and the approach stays 30-100 deg off (executed
 # 0.22); 800 candidates and 4096 points (1024 predicted) give ~20 per step. Measured on test_0000:
-# 150 steps 0.19, 400 steps at 2048 points 0.39, 600 steps 0.42, 400 steps at 4096 points 0.69.
+# 150 steps 0.19; at 2048 points 400 steps 0.39, 600 steps 0.42; at 4096 points 250 steps 0.72, 400 0.69.
 DENSE = CGNConfig(input_points=4096, npoint=(1024, 256, 64), nsample=((8, 16, 32),) * 3)
-DENSE_STEPS = 400
+DENSE_STEPS = 250
 
 
 def test_overfit_grasps_beat_chance_when_executed(dense_labels, tmp_path, execute_top):
