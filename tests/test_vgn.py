@@ -242,7 +242,9 @@ def test_predict_observation_gives_grasps_on_the_observed_objects(overfit, tmp_p
     reason="measured 0.17 executed vs chance 0.525 (untrained 0.0) with nearest-object attribution and "
     "closing-axis centring (0.06 without): most failures are collisions on approach and wide grasps; "
     "width bias started at 6 voxels 0.19; VGN-style labels (400 x 3, chance 0.39, all 8 cm wide) 0.08, "
-    "the quality map does not fit them in 100 steps; open, see issue 8",
+    "the quality map does not fit them in 100 steps; dense labels (800 x 3) fit it (top scores 0.8-0.95) "
+    "but execute 0.22 (0.31 through evaluate's collision filter): near-full-width grasps collide on "
+    "approach; open, see issue 8",
 )
 def test_overfit_grasps_beat_chance_when_executed(overfit, small_labels, execute_top):
     """The fitted model's top 2 grasps per object, predicted from the label file's own grids and
