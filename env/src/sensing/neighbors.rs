@@ -15,6 +15,8 @@ use crate::math::Point3;
 
 /// Largest number of cells per point the grid may allocate.
 const CELLS_PER_POINT: usize = 8;
+/// Squared slack on the last answer's k-th distance, as the next query's selection radius.
+const HINT_SLACK2: f64 = 1.5;
 /// Points whose k-th neighbour distance [`NeighborGrid::for_knn`] measures to size its cells.
 const KNN_SAMPLES: usize = 64;
 /// Cell edge over the median k-th neighbour distance: from 1 up, a median point's answer always
@@ -228,14 +230,16 @@ impl NeighborGrid {
         }
         // Every point outside a block of reach r is at least r cells plus q's margin in its own
         // cell away, so only candidates nearer than that can be certified.
-        if search.near.select(q, (self.cell + gap).powi(2), k, &mut search.found) {
+        let hint = search.hint;
+        if search.near.select(q, (self.cell + gap).powi(2), hint, k, &mut search.found) {
+            search.hint = search.found[k - 1].0 * HINT_SLACK2;
             return;
         }
         if search.far_cell != Some(c) {
             search.far.gather(self, c, 2);
             search.far_cell = Some(c);
         }
-        if search.far.select(q, (2.0 * self.cell + gap).powi(2), k, &mut search.found) {
+        if search.far.select(q, (2.0 * self.cell + gap).powi(2), hint, k, &mut search.found) {
             return;
         }
         // Isolated points: on the coarse grid their long ring search visits far fewer cells.
@@ -267,6 +271,8 @@ struct Search {
     far: Block,
     /// The cell whose 5×5×5 block `far` holds, if any.
     far_cell: Option<usize>,
+    /// A guess at the next answer's k-th squared distance (the last one's, with slack).
+    hint: f64,
     found: Vec<(f64, u32)>,
 }
 
@@ -307,7 +313,9 @@ impl Block {
 
     /// The `k` nearest of the block's points to `q` into `found`, nearest first, when at least
     /// `k` of them are nearer than √`bound2` (the block's certified reach); false otherwise.
-    fn select(&mut self, q: [f64; 3], bound2: f64, k: usize, found: &mut Vec<(f64, u32)>) -> bool {
+    /// `hint2` (a guess at the k-th squared distance) only narrows the selection: when k
+    /// candidates lie within it, they are the k nearest, since every other point is farther.
+    fn select(&mut self, q: [f64; 3], bound2: f64, hint2: f64, k: usize, found: &mut Vec<(f64, u32)>) -> bool {
         // One pass over the columns that the compiler can vectorize: every candidate is written,
         // and the write position only advances for those in reach (branch-free compaction).
         // A non-negative f64's bits order like the number, so (bits, index) pairs compare as
@@ -326,7 +334,16 @@ impl Block {
         if m < k {
             return false;
         }
-        let near = &mut self.keys[..m];
+        // Branch-free partition: those within the hint first.
+        let inner = hint2.min(bound2).to_bits();
+        let mut h = 0;
+        for j in 0..m {
+            let x = self.keys[j];
+            self.keys[j] = self.keys[h];
+            self.keys[h] = x;
+            h += (x.0 < inner) as usize;
+        }
+        let near = &mut self.keys[..if h >= k { h } else { m }];
         near.select_nth_unstable(k - 1);
         let near = &mut near[..k];
         near.sort_unstable();

@@ -7,7 +7,7 @@ use super::{Camera, SensingError, TABLE_ID};
 use crate::math::{Point3, Real, Vector3};
 
 /// Largest box of voxels, per point, that down-sampling indexes densely rather than by sorting.
-const DENSE_VOXELS_PER_POINT: usize = 2;
+const DENSE_VOXELS_PER_POINT: usize = 8;
 
 /// The points grouped by voxel: `order` lists point indices voxel after voxel (linear order,
 /// ascending within a voxel) and group g is `order[bounds[g]..bounds[g + 1]]`. A counting sort
