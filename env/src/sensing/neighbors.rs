@@ -338,10 +338,9 @@ impl Block {
         let inner = hint2.min(bound2).to_bits();
         let mut h = 0;
         for j in 0..m {
-            let x = self.keys[j];
-            self.keys[j] = self.keys[h];
-            self.keys[h] = x;
-            h += (x.0 < inner) as usize;
+            let inside = self.keys[j].0 < inner;
+            self.keys.swap(j, h);
+            h += inside as usize;
         }
         let near = &mut self.keys[..if h >= k { h } else { m }];
         near.select_nth_unstable(k - 1);
