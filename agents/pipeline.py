@@ -8,6 +8,7 @@ stages below write atomically.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 import json
@@ -28,6 +29,20 @@ def content_key(*parts) -> str:
         else:
             h.update(json.dumps(p, sort_keys=True, default=str).encode())
     return h.hexdigest()[:16]
+
+
+@functools.cache
+def code_key(*packages: str) -> str:
+    """A hash of the code a stage runs: the ``agents`` packages' sources and the compiled
+    ``r2s2r`` extension, so that a cached result made by older code is not reused."""
+    import r2s2r._r2s2r as core
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    files = [core.__file__]
+    for name in packages:
+        folder = os.path.join(here, name)
+        files += sorted(os.path.join(folder, f) for f in os.listdir(folder) if f.endswith(".py"))
+    return content_key(*files)
 
 
 @dataclass
@@ -75,7 +90,9 @@ def replica(work: Work, scene: str, method: str, seed: int = 0, train_scenes: st
         raise ValueError(f"method: unknown value {method!r} (expected one of {', '.join(METHODS)})")
     if method == "gt":
         return scene
-    key = content_key(scene, method, seed, train_scenes, work.checkpoint if method == "convonet" else None)
+    key = content_key(
+        scene, method, seed, train_scenes, work.checkpoint if method == "convonet" else None, code_key("convonet")
+    )
     name = os.path.splitext(os.path.basename(scene))[0]
     folder = work.path("replicas", method, f"{name}-{key}", "")
     done = os.path.join(folder, "replica.json")
@@ -101,7 +118,7 @@ def labels(work: Work, scene: str, settings: LabelSettings) -> str:
     """The label file of ``scene`` (a scene or replica JSON) under ``settings``."""
     from r2s2r.label import label
 
-    key = content_key(scene, asdict(settings))
+    key = content_key(scene, asdict(settings), code_key())
     name = os.path.splitext(os.path.basename(scene))[0]
     out = work.path("labels", f"{name}-{key}.npz")
     if not os.path.exists(out):
@@ -132,7 +149,7 @@ def train(work: Work, network: str, label_files: list[str], **train_args) -> str
     train_args = {**SHORT_SCHEDULE.get(network, {}), **train_args}
     if network == "vgn" and not train_args.get("negatives", True):
         train_args["pos_weight"] = 1.0  # the sparse loss sees annotated voxels only, already balanced
-    key = content_key(*sorted(label_files), network, train_args)
+    key = content_key(*sorted(label_files), network, train_args, code_key(network))
     out = work.path("checkpoints", f"{network}-{key}.pt")
     if not os.path.exists(out):
         trainer.train(trainer.TrainArgs(labels=list(label_files), out=out, **train_args))
