@@ -99,22 +99,26 @@ impl NeighborGrid {
             coarse: None,
         };
         let keys: Vec<usize> = points.iter().map(|p| grid.cell_index(&grid.cell_of(p))).collect();
-        for &k in &keys {
-            grid.starts[k + 1] += 1;
-        }
-        for c in 0..grid.starts.len() - 1 {
-            grid.starts[c + 1] += grid.starts[c];
-        }
-        let mut fill = grid.starts.clone();
-        grid.order = vec![0; points.len()];
-        grid.sorted = vec![[0.0; 3]; points.len()];
-        for (i, &k) in keys.iter().enumerate() {
-            let slot = fill[k] as usize;
-            fill[k] += 1;
-            grid.order[slot] = i as u32;
-            grid.sorted[slot] = [points[i].x, points[i].y, points[i].z];
-        }
+        (grid.starts, grid.order) = counting_sort(&keys, grid.starts.len() - 1);
+        grid.sorted =
+            grid.order.iter().map(|&i| [points[i as usize].x, points[i as usize].y, points[i as usize].z]).collect();
         grid
+    }
+
+    /// The cell coordinates of linear cell index `c`.
+    fn coords(&self, c: usize) -> [usize; 3] {
+        let [nx, ny, _] = self.dims;
+        [c % nx, (c / nx) % ny, c / (nx * ny)]
+    }
+
+    /// Distance from `q` to the nearest face of its cell `cell`: the slack of a block's bound.
+    fn margin(&self, q: &[f64; 3], cell: [usize; 3]) -> f64 {
+        (0..3)
+            .map(|a| {
+                let lo = self.lo[a] + cell[a] as f64 * self.cell;
+                (q[a] - lo).min(lo + self.cell - q[a]).max(0.0)
+            })
+            .fold(f64::INFINITY, f64::min)
     }
 
     fn cell_of(&self, p: &Point3) -> [i64; 3] {
@@ -148,13 +152,7 @@ impl NeighborGrid {
         }
         let qa = [q.x, q.y, q.z];
         let c = self.cell_of(q);
-        // Distance from q to the nearest face of its own cell: the slack of the ring bound.
-        let gap = (0..3)
-            .map(|a| {
-                let lo = self.lo[a] + c[a] as f64 * self.cell;
-                (qa[a] - lo).min(lo + self.cell - qa[a]).max(0.0)
-            })
-            .fold(f64::INFINITY, f64::min);
+        let gap = self.margin(&qa, c.map(|x| x as usize));
         let max_ring = *self.dims.iter().max().unwrap() as i64;
         for r in 0..=max_ring {
             for dz in -r..=r {
@@ -216,14 +214,7 @@ impl NeighborGrid {
     /// (gathered once per cell, on first need), else by the ring search on the coarse grid.
     fn block_knn(&self, s: usize, c: usize, search: &mut Search, k: usize) {
         let q = self.sorted[s];
-        let [nx, ny, _] = self.dims;
-        let cell = [c % nx, (c / nx) % ny, c / (nx * ny)];
-        let gap = (0..3)
-            .map(|a| {
-                let lo = self.lo[a] + cell[a] as f64 * self.cell;
-                (q[a] - lo).min(lo + self.cell - q[a]).max(0.0)
-            })
-            .fold(f64::INFINITY, f64::min);
+        let gap = self.margin(&q, self.coords(c));
         search.found.clear();
         if k == 0 {
             return;
@@ -291,7 +282,7 @@ impl Block {
     /// 2·reach + 1 cells along x, each contiguous in the grid's sorted order.
     fn gather(&mut self, grid: &NeighborGrid, c: usize, reach: usize) {
         let [nx, ny, nz] = grid.dims;
-        let (cx, cy, cz) = (c % nx, (c / nx) % ny, c / (nx * ny));
+        let [cx, cy, cz] = grid.coords(c);
         let (x0, x1) = (cx.saturating_sub(reach), (cx + reach).min(nx - 1));
         self.xs.clear();
         self.ys.clear();
@@ -350,6 +341,25 @@ impl Block {
         found.extend(near.iter().map(|&(bits, i)| (f64::from_bits(bits), i)));
         true
     }
+}
+
+/// A stable counting sort of item indices by `keys` (each < `buckets`): `starts[b]..starts[b + 1]`
+/// are bucket b's slots in `order`, and `order` lists item indices, ascending within a bucket.
+pub(crate) fn counting_sort(keys: &[usize], buckets: usize) -> (Vec<u32>, Vec<u32>) {
+    let mut starts = vec![0u32; buckets + 1];
+    for &k in keys {
+        starts[k + 1] += 1;
+    }
+    for b in 0..buckets {
+        starts[b + 1] += starts[b];
+    }
+    let mut fill = starts.clone();
+    let mut order = vec![0u32; keys.len()];
+    for (i, &k) in keys.iter().enumerate() {
+        order[fill[k] as usize] = i as u32;
+        fill[k] += 1;
+    }
+    (starts, order)
 }
 
 /// Inserts (d2, i) into the sorted best-`k` list `out` if it is among the `k` nearest so far

@@ -3,6 +3,7 @@
 
 use rayon::prelude::*;
 
+use super::neighbors::counting_sort;
 use super::{Camera, SensingError, TABLE_ID};
 use crate::math::{Point3, Real, Vector3};
 
@@ -13,23 +14,11 @@ const DENSE_VOXELS_PER_POINT: usize = 8;
 /// ascending within a voxel) and group g is `order[bounds[g]..bounds[g + 1]]`. A counting sort
 /// over the `volume` voxels of the box.
 fn group_dense(linear: &[usize], volume: usize) -> (Vec<usize>, Vec<usize>) {
-    let mut starts = vec![0u32; volume + 1];
-    for &v in linear {
-        starts[v + 1] += 1;
-    }
-    for v in 0..volume {
-        starts[v + 1] += starts[v];
-    }
-    let mut fill = starts.clone();
-    let mut order = vec![0usize; linear.len()];
-    for (i, &v) in linear.iter().enumerate() {
-        order[fill[v] as usize] = i;
-        fill[v] += 1;
-    }
+    let (starts, order) = counting_sort(linear, volume);
     let mut bounds: Vec<usize> =
         (0..volume).filter(|&v| starts[v] < starts[v + 1]).map(|v| starts[v] as usize).collect();
     bounds.push(linear.len());
-    (order, bounds)
+    (order.into_iter().map(|i| i as usize).collect(), bounds)
 }
 
 /// A set of world points with optional normals.
