@@ -6,8 +6,9 @@
 //!
 //! The all-points form ([`NeighborGrid::map_self_knn`]) works a cell at a time: every point of a
 //! cell shares the same 3×3×3 block of candidates (nine contiguous runs of the sorted points),
-//! and the ring search is only the fallback for the few points whose k-th neighbour could lie
-//! outside that block. Ties are broken by point index, so the neighbour set is unique.
+//! then, for the few points whose k-th neighbour could lie outside it, the 5×5×5 block, and
+//! last a ring search on a coarse grid. Ties are broken by point index, so the neighbour set is
+//! unique.
 
 use rayon::prelude::*;
 
