@@ -3,6 +3,12 @@
 
 use pyo3::prelude::*;
 
+/// The extension's Rust allocations go through mimalloc, which keeps freed pages for reuse: with
+/// the system allocator every image-sized buffer was a fresh mapping, and on virtual machines
+/// its page faults took about a quarter of a depth render. Python's own memory is untouched.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 mod detach;
 mod env;
 mod error;

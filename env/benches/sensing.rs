@@ -100,6 +100,8 @@ fn sensing(c: &mut Criterion) {
     c.bench_function("views6_to_object_clouds", |b| {
         b.iter(|| obs.object_clouds(10, &ObjectCloudParams::default()).unwrap())
     });
+    let voxel3mm = ObjectCloudParams { voxel: 0.003, ..Default::default() };
+    c.bench_function("views6_to_object_clouds_3mm", |b| b.iter(|| obs.object_clouds(10, &voxel3mm).unwrap()));
 }
 
 criterion_group! {

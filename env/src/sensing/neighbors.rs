@@ -16,7 +16,8 @@ use crate::math::Point3;
 
 /// Largest number of cells per point the grid may allocate.
 const CELLS_PER_POINT: usize = 8;
-/// Squared slack on the last answer's k-th distance, as the next query's selection radius.
+/// Squared slack on the last answer's k-th distance: the second selection radius a query tries,
+/// after that distance itself and before the block's whole certified reach.
 const HINT_SLACK2: f64 = 1.5;
 /// Points whose k-th neighbour distance [`NeighborGrid::for_knn`] measures to size its cells.
 const KNN_SAMPLES: usize = 64;
@@ -224,7 +225,7 @@ impl NeighborGrid {
         // cell away, so only candidates nearer than that can be certified.
         let hint = search.hint;
         if search.near.select(q, (self.cell + gap).powi(2), hint, k, &mut search.found) {
-            search.hint = search.found[k - 1].0 * HINT_SLACK2;
+            search.hint = search.found[k - 1].0;
             return;
         }
         if search.far_cell != Some(c) {
@@ -275,7 +276,11 @@ struct Block {
     ys: Vec<f64>,
     zs: Vec<f64>,
     ids: Vec<u32>,
-    keys: Vec<(u64, u32)>,
+    /// Squared distances of the candidates to the current query.
+    d2: Vec<f64>,
+    /// Slots of the candidates in reach of the current query.
+    slots: Vec<u32>,
+    keys: Vec<u128>,
 }
 
 impl Block {
@@ -308,38 +313,46 @@ impl Block {
     /// `hint2` (a guess at the k-th squared distance) only narrows the selection: when k
     /// candidates lie within it, they are the k nearest, since every other point is farther.
     fn select(&mut self, q: [f64; 3], bound2: f64, hint2: f64, k: usize, found: &mut Vec<(f64, u32)>) -> bool {
-        // One pass over the columns that the compiler can vectorize: every candidate is written,
-        // and the write position only advances for those in reach (branch-free compaction).
-        // A non-negative f64's bits order like the number, so (bits, index) pairs compare as
-        // plain integers, in the neighbour order (distance, then index): cheap to select on.
+        // Distances first, in a pass the compiler vectorizes; counting and compacting in the same
+        // loop would make it scalar, and this loop is most of a k-NN query.
         let n = self.xs.len();
-        self.keys.resize(n, (0, 0));
-        let (xs, ys, zs, ids) = (&self.xs[..n], &self.ys[..n], &self.zs[..n], &self.ids[..n]);
-        let keys = &mut self.keys[..n];
-        let mut m = 0;
-        for j in 0..n {
-            let d = [xs[j] - q[0], ys[j] - q[1], zs[j] - q[2]];
-            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            keys[m] = (d2.to_bits(), ids[j]);
-            m += (d2 < bound2) as usize;
+        self.d2.resize(n, 0.0);
+        for (((d2, x), y), z) in self.d2.iter_mut().zip(&self.xs).zip(&self.ys).zip(&self.zs) {
+            let d = [x - q[0], y - q[1], z - q[2]];
+            *d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
         }
-        if m < k {
+        let within = |r2: f64| self.d2.iter().map(|&d| (d < r2) as usize).sum::<usize>();
+        // The tighter the reach, the fewer candidates to select from; counting is cheap.
+        let Some(reach) =
+            [hint2, hint2 * HINT_SLACK2, bound2].into_iter().map(|r| r.min(bound2)).find(|&r| within(r) >= k)
+        else {
             return false;
+        };
+        // Branch-free compaction of the slots in reach: every slot is written, and the write
+        // position only advances for those in reach.
+        self.slots.resize(n, 0);
+        let mut m = 0;
+        for (j, &d) in self.d2.iter().enumerate() {
+            self.slots[m] = j as u32;
+            m += (d < reach) as usize;
         }
-        // Branch-free partition: those within the hint first.
-        let inner = hint2.min(bound2).to_bits();
-        let mut h = 0;
-        for j in 0..m {
-            let inside = self.keys[j].0 < inner;
-            self.keys.swap(j, h);
-            h += inside as usize;
+        // A non-negative f64's bits order like the number, so bits << 32 | index orders as the
+        // neighbours do (distance, then index): one integer comparison is all that selecting
+        // and sorting need.
+        self.keys.clear();
+        self.keys.extend(
+            self.slots[..m]
+                .iter()
+                .map(|&j| (self.d2[j as usize].to_bits() as u128) << 32 | self.ids[j as usize] as u128),
+        );
+        let near = &mut self.keys[..m];
+        if m > k {
+            near.select_nth_unstable(k - 1);
         }
-        let near = &mut self.keys[..if h >= k { h } else { m }];
-        near.select_nth_unstable(k - 1);
         let near = &mut near[..k];
         near.sort_unstable();
         found.clear();
-        found.extend(near.iter().map(|&(bits, i)| (f64::from_bits(bits), i)));
+        found.extend(near.iter().map(|&key| (f64::from_bits((key >> 32) as u64), key as u32)));
         true
     }
 }

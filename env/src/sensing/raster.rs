@@ -29,6 +29,9 @@ const BAND: usize = 8;
 /// bounding the row's span first.
 const NARROW: usize = 8;
 
+/// Triangles per set-up chunk, as a power of two (bin entries pack chunk and slot in a u32).
+const CHUNK_BITS: usize = 12;
+
 /// `Raster::triangle` of pixels that see nothing.
 pub(crate) const NO_HIT: u32 = u32::MAX;
 
@@ -59,11 +62,12 @@ impl Edge {
         if flip { Edge { a: -self.a, b: -self.b, c: -self.c, closed: self.closed } } else { self }
     }
 
-    /// `row` is b·v + c for the pixel row.
+    /// `row` is b·v + c for the pixel row. Written without short-circuits: whether a pixel of a
+    /// small triangle is inside is a coin toss, so a branch per edge would mostly mispredict.
     #[inline(always)]
     fn inside(&self, u: f64, row: f64) -> bool {
         let e = self.a * u + row;
-        e > 0.0 || (e == 0.0 && self.closed)
+        (e > 0.0) | ((e == 0.0) & self.closed)
     }
 }
 
@@ -136,14 +140,22 @@ impl View {
     /// Pixels whose centres lie in [lo, hi], or `None` if that misses the image.
     fn rect(&self, lo: [f64; 2], hi: [f64; 2]) -> Option<Rect> {
         let (wm, hm) = ((self.width - 1) as f64, (self.height - 1) as f64);
-        let (u0, u1) = (lo[0].ceil().max(0.0), hi[0].floor().min(wm));
-        let (v0, v1) = (lo[1].ceil().max(0.0), hi[1].floor().min(hm));
+        // Clamped to the image first, so that ceil and floor reduce to truncation (x ≥ 0): on
+        // baseline x86-64 `f64::ceil` is a library call, a cost per triangle per view.
+        let (u0, u1) = (ceil_non_negative(lo[0].max(0.0)), hi[0].min(wm));
+        let (v0, v1) = (ceil_non_negative(lo[1].max(0.0)), hi[1].min(hm));
         // Written so that NaN bounds also give `None`.
-        if !(u0 <= u1 && v0 <= v1) {
+        if !(u0 <= u1 && v0 <= v1 && u1 >= 0.0 && v1 >= 0.0) {
             return None;
         }
         Some(Rect { u0: u0 as usize, u1: u1 as usize, v0: v0 as usize, v1: v1 as usize })
     }
+}
+
+/// ⌈x⌉ for 0 ≤ x < 2⁵³, by truncation.
+fn ceil_non_negative(x: f64) -> f64 {
+    let t = x as u64 as f64;
+    if t < x { t + 1.0 } else { t }
 }
 
 fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
@@ -299,18 +311,26 @@ pub(crate) fn rasterize(
     let (w, h) = (view.width, view.height);
     let cam: Vec<[f64; 3]> = vertices.par_iter().with_min_len(4096).map(|p| view.to_camera(p)).collect();
     let screen: Vec<[f64; 2]> = cam.par_iter().with_min_len(4096).map(|q| view.project(q)).collect();
-    let prims: Vec<Prim> = triangles
-        .par_iter()
-        .with_min_len(2048)
+    // Set up in chunks that each keep their own list: one filtered list of all triangles would be
+    // gathered from the threads' pieces by copying megabytes. A bin entry is chunk << CHUNK_BITS | slot.
+    let chunks: Vec<Vec<Prim>> = triangles
+        .par_chunks(1 << CHUNK_BITS)
         .enumerate()
-        .filter_map(|(t, ids)| setup(&view, &cam, &screen, *ids, t as u32, cull(t)))
+        .map(|(c, ids)| {
+            let t0 = c << CHUNK_BITS;
+            let setup = |(j, ids): (usize, &[u32; 3])| setup(&view, &cam, &screen, *ids, (t0 + j) as u32, cull(t0 + j));
+            ids.iter().enumerate().filter_map(setup).collect()
+        })
         .collect();
+    let prim = |e: u32| &chunks[(e >> CHUNK_BITS) as usize][(e & ((1 << CHUNK_BITS) - 1)) as usize];
     let bands = h.div_ceil(BAND);
     let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
-    for (i, p) in prims.iter().enumerate() {
-        let r = p.rect();
-        for bin in &mut bins[r.v0 / BAND..=r.v1 / BAND] {
-            bin.push(i as u32);
+    for (c, chunk) in chunks.iter().enumerate() {
+        for (j, p) in chunk.iter().enumerate() {
+            let r = p.rect();
+            for bin in &mut bins[r.v0 / BAND..=r.v1 / BAND] {
+                bin.push(((c << CHUNK_BITS) | j) as u32);
+            }
         }
     }
     let mut depth = vec![0f32; w * h];
@@ -323,31 +343,32 @@ pub(crate) fn rasterize(
             // Nearest inverse depth so far; starting at 1/max_depth also enforces the far limit.
             let mut best = vec![far; dout.len()];
             for &pi in bin {
-                match &prims[pi as usize] {
+                match prim(pi) {
                     Prim::Flat { edges, w: plane, rect, tri } => {
                         for v in rect.v0.max(top)..=rect.v1.min(bottom) {
                             let vf = v as f64;
                             let rows = edges.map(|e| e.b * vf + e.c);
                             let wrow = plane[1] * vf + plane[2];
                             let o = (v - top) * w;
-                            let test = |u: usize, best: &mut [f64], tout: &mut [u32]| {
-                                let uf = u as f64;
-                                if edges[0].inside(uf, rows[0])
-                                    && edges[1].inside(uf, rows[1])
-                                    && edges[2].inside(uf, rows[2])
-                                {
-                                    let iw = plane[0] * uf + wrow;
-                                    if iw > best[o + u] {
-                                        best[o + u] = iw;
-                                        tout[o + u] = *tri;
-                                    }
-                                }
+                            // `uf` is the pixel's u as f64, kept alongside: converting a usize costs
+                            // more than the edge tests. Selects instead of branches, as in `Edge::inside`.
+                            let test = |uf: f64, b: &mut f64, t: &mut u32| {
+                                let iw = plane[0] * uf + wrow;
+                                let hit = edges[0].inside(uf, rows[0])
+                                    & edges[1].inside(uf, rows[1])
+                                    & edges[2].inside(uf, rows[2])
+                                    & (iw > *b);
+                                *b = if hit { iw } else { *b };
+                                *t = if hit { *tri } else { *t };
                             };
                             // A few pixels wide (most triangles of a fine mesh): testing each pixel
                             // costs less than the span's three divisions.
                             if rect.u1 - rect.u0 < NARROW {
-                                for u in rect.u0..=rect.u1 {
-                                    test(u, &mut best, tout);
+                                let row = o + rect.u0..=o + rect.u1;
+                                let mut uf = rect.u0 as f64;
+                                for (b, t) in best[row.clone()].iter_mut().zip(&mut tout[row]) {
+                                    test(uf, b, t);
+                                    uf += 1.0;
                                 }
                                 continue;
                             }
@@ -355,7 +376,7 @@ pub(crate) fn rasterize(
                             let (lo, hi) = sp.outer;
                             let (ilo, ihi) = if sp.inner.0 <= sp.inner.1 { sp.inner } else { (hi + 1, hi) };
                             for u in lo..ilo.min(hi + 1) {
-                                test(u as usize, &mut best, tout);
+                                test(u as f64, &mut best[o + u as usize], &mut tout[o + u as usize]);
                             }
                             // Certainly inside: only the depth test is left.
                             if ilo <= ihi {
@@ -374,7 +395,7 @@ pub(crate) fn rasterize(
                                 }
                             }
                             for u in (ihi + 1).max(ilo)..=hi {
-                                test(u as usize, &mut best, tout);
+                                test(u as f64, &mut best[o + u as usize], &mut tout[o + u as usize]);
                             }
                         }
                     }
