@@ -87,6 +87,12 @@ impl Intrinsics {
         Vector3::new((u - self.cx) / self.fx, (v - self.cy) / self.fy, 1.0)
     }
 
+    /// The x of [`Self::pixel_ray`] for every column u, for loops over whole images: the same
+    /// values, without a division per pixel.
+    pub fn column_rays(&self) -> Vec<Real> {
+        (0..self.width).map(|u| (u as Real - self.cx) / self.fx).collect()
+    }
+
     /// Pixel coordinates (u, v) of a camera-frame point, or `None` when it is not in front (z ≤ 0).
     pub fn project(&self, p: &Point3) -> Option<(Real, Real)> {
         (p.z > 0.0).then(|| (self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy))
@@ -181,7 +187,13 @@ impl Camera {
 
     /// World point seen at pixel (u, v) with z-depth `z`, m.
     pub fn back_project(&self, u: Real, v: Real, z: Real) -> Point3 {
-        self.extrinsics * Point3::from(self.intrinsics.pixel_ray(u, v) * z)
+        self.back_project_ray(self.intrinsics.pixel_ray(u, v), z)
+    }
+
+    /// World point at z-depth `z` along the camera-frame `ray` (z component 1), as
+    /// [`Intrinsics::pixel_ray`] gives it.
+    pub fn back_project_ray(&self, ray: Vector3, z: Real) -> Point3 {
+        self.extrinsics * Point3::from(ray * z)
     }
 }
 

@@ -146,16 +146,18 @@ pub(crate) fn back_project_where(
     if !mask.is_empty() && mask.len() != n {
         return Err(SensingError::Shape { what: "mask".into(), expected: n, got: mask.len() });
     }
+    let xs = k.column_rays();
     let rows: Vec<(Vec<Point3>, Vec<u16>)> = (0..k.height)
         .into_par_iter()
         .map(|v| {
             let mut pts = Vec::new();
             let mut ids = Vec::new();
-            for u in 0..k.width {
+            let y = k.pixel_ray(0.0, v as Real).y;
+            for (u, &x) in xs.iter().enumerate() {
                 let z = depth[v * k.width + u];
                 let id = if mask.is_empty() { 0 } else { mask[v * k.width + u] };
                 if z.is_finite() && z > 0.0 && keep(id) {
-                    pts.push(camera.back_project(u as Real, v as Real, z as Real));
+                    pts.push(camera.back_project_ray(Vector3::new(x, y, 1.0), z as Real));
                     ids.push(id);
                 }
             }
@@ -234,6 +236,7 @@ pub(crate) fn object_points(
         .enumerate()
         .flat_map(|(view, c)| (0..c.intrinsics.height.div_ceil(ROWS)).map(move |b| (view, b * ROWS)))
         .collect();
+    let columns: Vec<Vec<Real>> = cameras.iter().map(|c| c.intrinsics.column_rays()).collect();
     let buckets: Vec<Vec<Vec<Point3>>> = tasks
         .par_iter()
         .map(|&(view, top)| {
@@ -241,10 +244,12 @@ pub(crate) fn object_points(
             let k = camera.intrinsics;
             let mut out = vec![Vec::new(); objects];
             for v in top..(top + ROWS).min(k.height) {
-                for u in 0..k.width {
-                    let (z, id) = (depth[v * k.width + u], mask[v * k.width + u] as usize);
+                let y = k.pixel_ray(0.0, v as Real).y;
+                let row = v * k.width..(v + 1) * k.width;
+                for ((&x, &z), &id) in columns[view].iter().zip(&depth[row.clone()]).zip(&mask[row]) {
+                    let id = id as usize;
                     if id >= 1 && id <= objects && id != TABLE_ID as usize && z.is_finite() && z > 0.0 {
-                        out[id - 1].push(camera.back_project(u as Real, v as Real, z as Real));
+                        out[id - 1].push(camera.back_project_ray(Vector3::new(x, y, 1.0), z as Real));
                     }
                 }
             }
