@@ -41,33 +41,39 @@ pub(crate) struct Raster {
     pub triangle: Vec<u32>,
 }
 
-/// One edge's inside test: E(u, v) = a·u + (b·v + c) > 0, or = 0 when the edge is `closed`
+/// One edge's inside test: E(u, v) = a·u + (b·v + c) > 0, or = 0 when the edge is closed
 /// (top-left). Neighbours hold the same edge with every coefficient negated, which is exact.
 #[derive(Clone, Copy)]
 struct Edge {
     a: f64,
     b: f64,
     c: f64,
-    closed: bool,
+    /// E must exceed this: 0 for an open edge, and for a closed one the negative number nearest
+    /// zero, since no f64 lies between it and 0, E > it is exactly E ≥ 0. One comparison per
+    /// edge instead of two.
+    floor: f64,
 }
+
+/// [`Edge::floor`] of a closed edge.
+const CLOSED: f64 = -f64::from_bits(1);
 
 impl Edge {
     /// The edge function of the segment lo → hi: positive to its left in image coordinates.
     fn through(lo: [f64; 2], hi: [f64; 2]) -> Edge {
         let (dx, dy) = (hi[0] - lo[0], hi[1] - lo[1]);
-        Edge { a: -dy, b: dx, c: dy * lo[0] - dx * lo[1], closed: false }
+        Edge { a: -dy, b: dx, c: dy * lo[0] - dx * lo[1], floor: 0.0 }
     }
 
     fn flipped(self, flip: bool) -> Edge {
-        if flip { Edge { a: -self.a, b: -self.b, c: -self.c, closed: self.closed } } else { self }
+        if flip { Edge { a: -self.a, b: -self.b, c: -self.c, floor: self.floor } } else { self }
     }
 
-    /// `row` is b·v + c for the pixel row. Written without short-circuits: whether a pixel of a
-    /// small triangle is inside is a coin toss, so a branch per edge would mostly mispredict.
+    /// `row` is b·v + c for the pixel row. The callers combine edges without short-circuits:
+    /// whether a pixel of a small triangle is inside is a coin toss, so a branch per edge would
+    /// mostly mispredict.
     #[inline(always)]
     fn inside(&self, u: f64, row: f64) -> bool {
-        let e = self.a * u + row;
-        (e > 0.0) | ((e == 0.0) & self.closed)
+        self.a * u + row > self.floor
     }
 }
 
@@ -148,13 +154,16 @@ impl View {
         if !(u0 <= u1 && v0 <= v1 && u1 >= 0.0 && v1 >= 0.0) {
             return None;
         }
-        Some(Rect { u0: u0 as usize, u1: u1 as usize, v0: v0 as usize, v1: v1 as usize })
+        // Through i64, which converts in one instruction (all four are in 0..2¹⁵).
+        let px = |x: f64| x as i64 as usize;
+        Some(Rect { u0: px(u0), u1: px(u1), v0: px(v0), v1: px(v1) })
     }
 }
 
-/// ⌈x⌉ for 0 ≤ x < 2⁵³, by truncation.
+/// ⌈x⌉ for 0 ≤ x < 2⁵³, by truncation (through i64: one instruction each way, where u64 takes
+/// several).
 fn ceil_non_negative(x: f64) -> f64 {
-    let t = x as u64 as f64;
+    let t = x as i64 as f64;
     if t < x { t + 1.0 } else { t }
 }
 
@@ -251,7 +260,8 @@ fn setup(view: &View, cam: &[[f64; 3]], screen: &[[f64; 2]], ids: [u32; 3], tri:
     }
     let edges = edges.map(|e| {
         let e = e.flipped(area < 0.0);
-        Edge { closed: e.a > 0.0 || (e.a == 0.0 && e.b > 0.0), ..e }
+        let closed = e.a > 0.0 || (e.a == 0.0 && e.b > 0.0);
+        Edge { floor: if closed { CLOSED } else { 0.0 }, ..e }
     });
     // 1/z on the plane along the pixel ray ((u − cx)/fx, (v − cy)/fy, 1).
     if !(k != 0.0 && k.is_finite()) {
@@ -346,7 +356,8 @@ pub(crate) fn rasterize(
                 match prim(pi) {
                     Prim::Flat { edges, w: plane, rect, tri } => {
                         for v in rect.v0.max(top)..=rect.v1.min(bottom) {
-                            let vf = v as f64;
+                            // Pixel coordinates fit u32 (validated sizes), which converts in one step.
+                            let vf = v as u32 as f64;
                             let rows = edges.map(|e| e.b * vf + e.c);
                             let wrow = plane[1] * vf + plane[2];
                             let o = (v - top) * w;
@@ -365,7 +376,7 @@ pub(crate) fn rasterize(
                             // costs less than the span's three divisions.
                             if rect.u1 - rect.u0 < NARROW {
                                 let row = o + rect.u0..=o + rect.u1;
-                                let mut uf = rect.u0 as f64;
+                                let mut uf = rect.u0 as u32 as f64;
                                 for (b, t) in best[row.clone()].iter_mut().zip(&mut tout[row]) {
                                     test(uf, b, t);
                                     uf += 1.0;
@@ -414,10 +425,10 @@ pub(crate) fn rasterize(
                     }
                 }
             }
-            for (i, b) in best.iter().enumerate() {
-                if tout[i] != NO_HIT {
-                    dout[i] = (1.0 / b) as f32;
-                }
+            // A select, not a branch, so that the divisions vectorize.
+            for ((d, &b), &t) in dout.iter_mut().zip(&best).zip(tout.iter()) {
+                let z = (1.0 / b) as f32;
+                *d = if t != NO_HIT { z } else { 0.0 };
             }
         },
     );
