@@ -125,7 +125,9 @@ impl NeighborGrid {
 
     fn cell_of(&self, p: &Point3) -> [i64; 3] {
         let q = [p.x, p.y, p.z];
-        std::array::from_fn(|a| (((q[a] - self.lo[a]) / self.cell).floor() as i64).clamp(0, self.dims[a] as i64 - 1))
+        // Truncation, not floor: they differ only below zero, which the clamp maps to 0 either
+        // way, and on baseline x86-64 `floor` is a library call.
+        std::array::from_fn(|a| (((q[a] - self.lo[a]) / self.cell) as i64).clamp(0, self.dims[a] as i64 - 1))
     }
 
     fn cell_index(&self, c: &[i64; 3]) -> usize {
