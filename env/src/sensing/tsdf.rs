@@ -158,8 +158,10 @@ impl Tsdf {
                         let base: [f32; 3] =
                             std::array::from_fn(|r| m[r][0] * px + m[r][1] * py + m[r][2] * pz + m[r][3]);
                         let step: [f32; 3] = std::array::from_fn(|r| m[r][2] * voxel);
+                        // Conversions go through i32, one instruction each way where usize takes
+                        // several; every value here is a small non-negative index.
                         for z in 0..res {
-                            let zf = z as f32;
+                            let zf = z as i32 as f32;
                             let c = [base[0] + zf * step[0], base[1] + zf * step[1], base[2] + zf * step[2]];
                             if c[2] <= 0.0 {
                                 continue;
@@ -170,12 +172,13 @@ impl Tsdf {
                             if !(uf >= 1e-4 && uf < view.safe_w && vf >= 1e-4 && vf < view.safe_h) {
                                 continue;
                             }
-                            let (u, v) = (uf as usize, vf as usize);
+                            let (u, v) = (uf as i32 as usize, vf as i32 as usize);
                             let d = view.depth[v * view.width + u];
                             if !(d > 0.0 && d <= depth_trunc) {
                                 continue;
                             }
-                            let (ru, rv) = ((u as f32 - view.cx) / view.fx, (v as f32 - view.cy) / view.fy);
+                            let (ru, rv) =
+                                ((u as i32 as f32 - view.cx) / view.fx, (v as i32 as f32 - view.cy) / view.fy);
                             let sdf = (d - c[2]) * (1.0 + ru * ru + rv * rv).sqrt();
                             if sdf > -trunc {
                                 let t = (sdf / trunc).min(1.0);
