@@ -150,8 +150,8 @@ impl View {
         // baseline x86-64 `f64::ceil` is a library call, a cost per triangle per view.
         let (u0, u1) = (ceil_non_negative(lo[0].max(0.0)), hi[0].min(wm));
         let (v0, v1) = (ceil_non_negative(lo[1].max(0.0)), hi[1].min(hm));
-        // Written so that NaN bounds also give `None`.
-        if !(u0 <= u1 && v0 <= v1 && u1 >= 0.0 && v1 >= 0.0) {
+        // Written so that NaN bounds also give `None`; u0, v0 ≥ 0, so passing keeps u1, v1 ≥ 0.
+        if !(u0 <= u1 && v0 <= v1) {
             return None;
         }
         // Through i64, which converts in one instruction (all four are in 0..2¹⁵).

@@ -172,13 +172,12 @@ impl Tsdf {
                             if !(uf >= 1e-4 && uf < view.safe_w && vf >= 1e-4 && vf < view.safe_h) {
                                 continue;
                             }
-                            let (u, v) = (uf as i32 as usize, vf as i32 as usize);
-                            let d = view.depth[v * view.width + u];
+                            let (u, v) = (uf as i32, vf as i32);
+                            let d = view.depth[v as usize * view.width + u as usize];
                             if !(d > 0.0 && d <= depth_trunc) {
                                 continue;
                             }
-                            let (ru, rv) =
-                                ((u as i32 as f32 - view.cx) / view.fx, (v as i32 as f32 - view.cy) / view.fy);
+                            let (ru, rv) = ((u as f32 - view.cx) / view.fx, (v as f32 - view.cy) / view.fy);
                             let sdf = (d - c[2]) * (1.0 + ru * ru + rv * rv).sqrt();
                             if sdf > -trunc {
                                 let t = (sdf / trunc).min(1.0);
