@@ -195,3 +195,32 @@ fn an_interrupted_then_resumed_run_equals_an_uninterrupted_one() {
     assert!(!dir.join("split.npz.partial").exists(), "the partial folder is removed at the end");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Skipping an approach that keeps clear of everything must not change what happens after it.
+/// This holds only with contact recycling scaled to grasp size: at rapier's 5 cm the contacts
+/// found on the way stayed frozen through the closing stroke, and most skipped trials came out
+/// differently (success 46% with the approach simulated, 52% without).
+#[test]
+fn label_outcomes_do_not_depend_on_the_free_approach() {
+    let scene = load_scene(&root().join("scenes/default/test_0000.json")).unwrap();
+    let g = panda();
+    let simulated =
+        GraspWorld::new(&scene, &g, &GraspConfig { skip_free_approach: false, ..Default::default() }).unwrap();
+    let skipping = GraspWorld::new(&scene, &g, &GraspConfig::default()).unwrap();
+    let surfaces = ObjectSurfaces::new(&scene).unwrap();
+    let cands = sample_candidates(&skipping, &surfaces, &CandidateParams::default(), 80, 5).unwrap();
+    let (mut skipped, mut same) = (0, 0);
+    for (i, c) in cands.iter().enumerate() {
+        for k in 0..2 {
+            let seed = (2 * i + k) as u64;
+            let a = simulated.run(&c.grasp(), c.object, seed).unwrap();
+            let b = skipping.run(&c.grasp(), c.object, seed).unwrap();
+            if b.steps < a.steps {
+                skipped += 1;
+                same += usize::from(a.is_success == b.is_success);
+            }
+        }
+    }
+    assert!(skipped >= 20, "only {skipped} of {} trials had a free approach", 2 * cands.len());
+    assert!(same * 10 >= skipped * 9, "{same} of {skipped} skipped trials kept their outcome");
+}

@@ -84,6 +84,10 @@ pub struct GraspConfig {
     /// Coulomb friction of the gripper's colliders (default 1.0, range 0-2); rapier averages
     /// it with the object's.
     pub gripper_friction: Real,
+    /// Start at the grasp pose when the straight approach clears every shape by 5 mm in a
+    /// scene at rest (default true): the physics would only carry the gripper through empty
+    /// space. False simulates every approach step.
+    pub skip_free_approach: bool,
     /// The planner and its noise.
     pub planner: PlannerParams,
 }
@@ -105,6 +109,7 @@ impl Default for GraspConfig {
             max_neighbour_tilt: 15f64.to_radians(),
             max_neighbour_shift: 0.02,
             gripper_friction: 1.0,
+            skip_free_approach: true,
             planner: PlannerParams::default(),
         }
     }

@@ -31,6 +31,10 @@ const DAMPING_RATIO: Real = 0.01;
 const LET_GO_CHECK: usize = 12;
 /// Longest wait for the scene's objects to fall asleep before the snapshot, s.
 const SLEEP_WAIT: Real = 4.0;
+/// Clearance, m, that makes the approach free space: rapier's contact prediction distance, the
+/// gap inside which it starts to track a contact. On 1,000 trials in a 10-object scene, skipping
+/// such approaches kept 98.5% of the labels (the same trials seeded anew keep 86.5%).
+const FREE_MARGIN: Real = 0.002;
 
 /// Every part of a rapier world that carries state; the pipelines are workspaces and start fresh.
 #[derive(Clone)]
@@ -101,6 +105,8 @@ pub struct GraspWorld {
     object_colliders: Vec<ColliderHandle>,
     /// Object poses in the snapshot, after the wait for sleep: what neighbours are judged against.
     rest_poses: Vec<Isometry3>,
+    /// Every object sleeps in the snapshot, so nothing moves unless the gripper touches it.
+    settled: bool,
     link_bodies: Vec<RigidBodyHandle>,
     joints: Vec<ImpulseJointHandle>,
     /// Which finger (0 or 1) each link belongs to, if any.
@@ -126,6 +132,7 @@ impl GraspWorld {
             world.step();
         }
         let rest_poses = object_bodies.iter().map(|h| from_glam_pose(world.bodies[*h].position())).collect();
+        let settled = object_bodies.iter().all(|h| world.bodies[*h].is_sleeping());
         let park = Isometry3::translation(0.0, 0.0, PARK_HEIGHT);
         let q_open = gripper.manifest.open_value;
         let poses = gripper.link_poses(q_open);
@@ -211,6 +218,7 @@ impl GraspWorld {
             config: config.clone(),
             snapshot: WorldSnapshot::capture(&world),
             rest_poses,
+            settled,
             table,
             object_bodies,
             object_colliders,
@@ -286,18 +294,29 @@ impl GraspWorld {
         // The target is about to be squeezed: simulate it from the start rather than rely on a
         // contact to wake it (linkage fingers can press a sleeping body without waking it).
         world.bodies[self.object_bodies[target]].wake_up(true);
-        self.place_gripper(&mut world, &back(&executed, cfg.pregrasp_distance), q_pre);
         let dt = cfg.world.dt as Real;
         let steps = |t: Real| ((t / dt).round() as usize).max(1);
 
         // Approach: contact with the table aborts (VGN); touching objects is left to the physics.
-        let n = steps(cfg.pregrasp_distance / cfg.approach_speed);
-        for k in 1..=n {
-            let d = cfg.pregrasp_distance * (1.0 - k as Real / n as Real);
-            self.step(&mut world, &back(&executed, d), q_pre, 0.0);
-            out.steps += 1;
-            if self.touches_table(&world) {
-                return fail(out, FailureReason::CollisionOnApproach);
+        // When the straight approach keeps clear of everything in a settled scene, the physics
+        // would only carry the gripper through empty space, so the trial starts at the grasp pose.
+        let approach = executed.rotation * Vector3::z() * cfg.pregrasp_distance;
+        let pregrasp_executed = back(&executed, cfg.pregrasp_distance);
+        if cfg.skip_free_approach
+            && self.settled
+            && !open_shape.sweep_hits(&self.collision, &pregrasp_executed, &approach, FREE_MARGIN)
+        {
+            self.place_gripper(&mut world, &executed, q_pre);
+        } else {
+            self.place_gripper(&mut world, &pregrasp_executed, q_pre);
+            let n = steps(cfg.pregrasp_distance / cfg.approach_speed);
+            for k in 1..=n {
+                let d = cfg.pregrasp_distance * (1.0 - k as Real / n as Real);
+                self.step(&mut world, &back(&executed, d), q_pre, 0.0);
+                out.steps += 1;
+                if self.touches_table(&world) {
+                    return fail(out, FailureReason::CollisionOnApproach);
+                }
             }
         }
         // Close: ramp the drive shut over the first half, then let the motors squeeze.

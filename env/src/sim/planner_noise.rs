@@ -3,11 +3,11 @@
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use rapier3d::parry::query;
-use rapier3d::prelude::{Pose, SharedShape};
+use rapier3d::parry::query::{self, ShapeCastOptions};
+use rapier3d::prelude::{Pose, SharedShape, Vector};
 
 use super::PlannerParams;
-use crate::math::{Isometry3, Point3, Real, Translation3, UnitQuaternion, Vector3, to_glam_pose};
+use crate::math::{Isometry3, Point3, Real, Translation3, UnitQuaternion, Vector3, to_glam_pose, to_glam_vector};
 
 /// Poses along an edge are checked this far apart, m in the pose metric.
 const EDGE_RESOLUTION: Real = 0.01;
@@ -87,6 +87,36 @@ impl GripperShape {
             })
         })
     }
+}
+
+impl GripperShape {
+    /// Whether the gripper, moved in a straight line from `tcp` by `shift` (world frame, the
+    /// orientation held), comes within `margin` of any scene shape on the way (parry's exact
+    /// shape cast, not samples along the line).
+    pub(crate) fn sweep_hits(&self, scene: &CollisionScene, tcp: &Isometry3, shift: &Vector3, margin: Real) -> bool {
+        let velocity = to_glam_vector(shift);
+        let options = ShapeCastOptions {
+            max_time_of_impact: 1.0,
+            target_distance: margin as f32,
+            stop_at_penetration: true,
+            compute_impact_geometry_on_penetration: false,
+        };
+        self.shapes.iter().any(|(local, gs, gc, gr)| {
+            let pose = to_glam_pose(&(tcp * local));
+            let centre = tcp * gc;
+            scene.shapes.iter().any(|(sp, ss, sc, sr)| {
+                segment_point_distance(&centre, shift, sc) <= gr + sr + margin
+                    && query::cast_shapes(&pose, velocity, gs.as_ref(), sp, Vector::ZERO, ss.as_ref(), options)
+                        .map_or(true, |hit| hit.is_some())
+            })
+        })
+    }
+}
+
+/// Distance from `p` to the segment from `a` to `a + d`.
+fn segment_point_distance(a: &Point3, d: &Vector3, p: &Point3) -> Real {
+    let t = if d.norm_squared() > 0.0 { ((p - a).dot(d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
+    (p - (a + d * t)).norm()
 }
 
 fn pose_distance(a: &Isometry3, b: &Isometry3, w: Real) -> Real {

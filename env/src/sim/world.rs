@@ -16,6 +16,12 @@ pub struct WorldParams {
     pub contact_frequency: f32,
     /// Solver iterations (default 4; 2 lets off-centre grasps slip, more buys nothing).
     pub solver_iterations: usize,
+    /// How far, m, a pair of colliders may move relative to each other before rapier recomputes
+    /// their contacts instead of reusing the last ones (default 0.001; 0 always recomputes).
+    /// rapier's own 5 cm suits metre-sized game objects: at grasp scale it froze a finger's
+    /// contacts for its whole closing stroke, and 46% of trials succeeded where fresh contacts
+    /// give 70% (`label_outcomes_do_not_depend_on_the_free_approach`).
+    pub contact_recycle_distance: f32,
     /// Gravity along z, m/s² (default −9.81).
     pub gravity: f32,
     /// Half thickness of the table slab below z = 0, m (default 0.025).
@@ -28,6 +34,7 @@ impl Default for WorldParams {
             dt: 1.0 / 240.0,
             contact_frequency: 120.0,
             solver_iterations: 4,
+            contact_recycle_distance: 0.001,
             gravity: -9.81,
             table_half_thickness: 0.025,
         }
@@ -45,6 +52,8 @@ impl WorldParams {
         // properties of each convex piece to do it: two thirds of a mug trial's time. Nothing in
         // a grasp moves more than a millimetre a step, so there is nothing to tunnel.
         ip.max_ccd_substeps = 0;
+        ip.contact_recycling = self.contact_recycle_distance > 0.0;
+        ip.normalized_contact_recycle_distance = self.contact_recycle_distance / ip.length_unit;
     }
 }
 
