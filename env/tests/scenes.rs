@@ -180,3 +180,16 @@ fn failed_directory_write_leaves_nothing_behind() {
     assert!(!out.exists());
     assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0, "temporary directory left behind");
 }
+
+#[test]
+fn a_settled_scene_must_also_come_to_rest_without_damping() {
+    let pool = test_pool();
+    let mut scene = sample_scene("s", &pool, &ModelCache::new(), 11, &SceneParams::default()).unwrap();
+    // Sampled scenes passed the undamped check; asking it to finish within one step cannot pass,
+    // since rapier sleeps a body only after it has been still for a while.
+    let hurried = SettleParams { undamped_rest_time: 1.0 / 240.0, ..SettleParams::default() };
+    let err = settle_scene(&mut scene.clone(), &hurried).unwrap_err();
+    assert!(err.contains("does not come to rest without damping"), "{err}");
+    assert!(scene.objects.iter().any(|o| err.starts_with(&o.model.id)), "{err} names no object");
+    settle_scene(&mut scene, &SettleParams::default()).unwrap();
+}

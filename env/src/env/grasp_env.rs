@@ -460,7 +460,13 @@ fn attempt(sh: &Shared, ep: &mut Episode, grasp: &crate::sim::Grasp) -> Result<(
     }
     // Neighbours that leaned on the removed object come to rest before the next look. Their
     // poses are the pre-grasp ones (a success moved them less than the disturbance limits).
-    let settle = SettleParams { max_time: 1.0, max_tilt: std::f64::consts::PI, ..SettleParams::default() };
+    // The outcome is not checked here, so neither is the undamped rest.
+    let settle = SettleParams {
+        max_time: 1.0,
+        max_tilt: std::f64::consts::PI,
+        undamped_rest_time: 0.0,
+        ..SettleParams::default()
+    };
     let replica = sh.set.replicas.is_some();
     // A settle that runs out of time still wrote back where the objects got to.
     let _ = settle_scene(&mut ep.scene, &settle);

@@ -1,3 +1,5 @@
+use rapier3d::prelude::RigidBodyHandle;
+
 use super::Scene;
 use crate::math::{Real, tilt_angle};
 use crate::sim::{SceneWorld, WorldParams};
@@ -21,6 +23,11 @@ pub struct SettleParams {
     /// trajectory anyone observes; damping stops the spurious spin that some thin-walled
     /// compounds (small bowls) pick up on first contact in rapier 0.36.
     pub angular_damping: f32,
+    /// The settled scene, as written, must fall asleep within this time with no damping, s
+    /// (default 2; 0 skips the check). Grasp trials run undamped and simulate whatever stays
+    /// awake: a bowl that spins on without damping (contact clustering in rapier 0.36 can keep
+    /// a many-piece compound rocking) would slow every trial and disturb its neighbours.
+    pub undamped_rest_time: Real,
     /// Objects start this far above their placed pose, m (default 0.001): exactly touching
     /// contacts can get a wrong first normal in rapier 0.36 (`regress_hull_face_jitter.rs`).
     pub drop_height: Real,
@@ -37,6 +44,7 @@ impl Default for SettleParams {
             max_tilt: 5f64.to_radians(),
             drop_height: 0.001,
             angular_damping: 20.0,
+            undamped_rest_time: 2.0,
         }
     }
 }
@@ -76,7 +84,34 @@ pub fn settle_scene(scene: &mut Scene, params: &SettleParams) -> Result<(), Stri
         let (v, w) = sw.max_speeds();
         return Err(format!("still moving after {} s ({v:.4} m/s, {w:.4} rad/s)", params.max_time));
     }
-    Ok(())
+    falls_asleep_undamped(scene, params)
+}
+
+/// Whether `scene` at its written poses falls asleep within `undamped_rest_time` in the world
+/// grasp trials use; names the fastest object when it does not.
+fn falls_asleep_undamped(scene: &Scene, params: &SettleParams) -> Result<(), String> {
+    if params.undamped_rest_time <= 0.0 {
+        return Ok(());
+    }
+    let mut sw = SceneWorld::build(scene, &params.world).map_err(|e| e.to_string())?;
+    let steps = (params.undamped_rest_time / params.world.dt as Real).ceil() as usize;
+    for _ in 0..steps {
+        sw.world.step();
+        if sw.bodies.iter().all(|h| sw.world.bodies[*h].is_sleeping()) {
+            return Ok(());
+        }
+    }
+    let speed = |h: &RigidBodyHandle| sw.world.bodies[*h].angvel().length() + sw.world.bodies[*h].linvel().length();
+    let (i, h) =
+        sw.bodies.iter().enumerate().max_by(|a, b| speed(a.1).total_cmp(&speed(b.1))).expect("a scene has objects");
+    let b = &sw.world.bodies[*h];
+    Err(format!(
+        "{} does not come to rest without damping within {} s ({:.4} m/s, {:.4} rad/s)",
+        scene.objects[i].model.id,
+        params.undamped_rest_time,
+        b.linvel().length(),
+        b.angvel().length()
+    ))
 }
 
 /// Rounds a pose to 1 µm and 1e-9 in the quaternion, so that scene files carry no float noise
