@@ -28,7 +28,9 @@ from agents.vgn import (
 from agents.vgn.dataset import collate, yaw_quarter_turns
 
 SMALL = VGNConfig(encoder_channels=(8, 16, 32), decoder_channels=(32, 16, 8))
-OVERFIT_STEPS = 100  # 0.5-0.85 s each on these shared cores (batch 6, small config); 80 is too few
+# 0.5-0.85 s each on these shared cores (batch 6, small config). The labels of fresh contacts
+# have more positives, spread wider: 100 steps placed 2 of 6 best grasps on them, 160 placed 5.
+OVERFIT_STEPS = 160
 SCENE = os.path.join(os.path.dirname(__file__), "..", "scenes", "default", "test_0000.json")
 
 
@@ -214,7 +216,7 @@ def test_overfit_loss_drops_and_top_grasps_land_on_positives(overfit, small_labe
         idx = np.floor((out["poses"][0, :3, 3] - d["origins"][o]) / d["voxel_size"]).astype(int)
         hits.append(bool(near[tuple(idx)]))
         base.append(float(near[valid].mean()))
-    # Measured: base rates 0.7-1.8 %, 4 of 6 hits. P(>= 3 of 6 | base rate 5 %) = 0.2 %.
+    # Measured: base rates 0.9-3.1 %, 5 of 6 hits. P(>= 3 of 6 | base rate 5 %) = 0.2 %.
     assert max(base) < 0.05, base
     assert sum(hits) >= 3, (hits, base)
 
