@@ -87,9 +87,7 @@ impl GripperShape {
             })
         })
     }
-}
 
-impl GripperShape {
     /// Whether the gripper, moved in a straight line from `tcp` by `shift` (world frame, the
     /// orientation held), comes within `margin` of any scene shape on the way (parry's exact
     /// shape cast, not samples along the line).
