@@ -25,11 +25,11 @@ def same(a, b) -> bool:
 
 @pytest.fixture(scope="module")
 def can_scenes(tmp_path_factory) -> Path:
-    """A scene with one can from the shipped set (5.8 cm across, 14 cm tall), standing upright
+    """A scene with one can from the shipped set (6.0 cm across, 11.8 cm tall), standing upright
     at the table centre."""
     out = tmp_path_factory.mktemp("can")
     scene = json.loads((DEFAULT / "test_0003.json").read_text())
-    can = next(o for o in scene["objects"] if o["object"] == "can_0102")
+    can = next(o for o in scene["objects"] if o["object"] == "can_0119")
     can["pose"] = {"position": [0.0, 0.0, 0.0], "quaternion": [0.0, 0.0, 0.0, 1.0]}
     (out / "meshes").mkdir()
     for key in ("mesh", "parts"):
@@ -238,11 +238,12 @@ def test_a_replica_runs_the_physics_while_the_cameras_see_the_scene(can_scenes, 
 
 def test_clutter_removal_takes_the_grasped_object_away_and_keeps_the_other_ids():
     scene = json.loads((DEFAULT / "test_0003.json").read_text())
-    i = next(k for k, o in enumerate(scene["objects"]) if o["object"] == "can_0102")
+    i = next(k for k, o in enumerate(scene["objects"]) if o["object"] == "can_0119")
     x, y, _ = scene["objects"][i]["pose"]["position"]
     pose = np.eye(4)
-    pose[:3, :3] = [[0, 1, 0], [1, 0, 0], [0, 0, -1]]  # top-down, closing along world y
-    pose[:3, 3] = [x, y, 0.11]  # 3 cm below the 14 cm can's top
+    # Top-down, closing along world x: a neighbour stands beside the can in y.
+    pose[:3, :3] = [[1, 0, 0], [0, -1, 0], [0, 0, -1]]
+    pose[:3, 3] = [x, y, 0.088]  # 3 cm below the 11.8 cm can's top
     env = gym.make("R2S2RClutterRemoval")
     obs, info = env.reset(seed=0, options={"scene_id": "test_0003"})
     n = info["objects_left"]

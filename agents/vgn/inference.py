@@ -220,7 +220,7 @@ def predict(
             raise ValueError(f"point_ids: shape {point_ids.shape}, expected ({len(points)},) like points")
         on_object = (point_ids != 0) & (point_ids != TABLE_ID)
         points, point_ids = points[on_object], point_ids[on_object]
-    poses, widths, scores, out_ids = [], [], [], []
+    poses, widths, scores, out_ids, grid_of = [], [], [], [], []
     for s in range(0, n, batch):
         ql, qt, wd = model(torch.from_numpy(grids[s : s + batch])[:, None])
         prob = torch.sigmoid(ql).numpy()
@@ -244,11 +244,15 @@ def predict(
             widths.append(ww.astype(np.float64) * voxel_size)
             scores.append(sc)
             out_ids.append(np.full(len(vox), ids[g], np.int64))
+            grid_of.append(np.full(len(vox), g, np.int64))
     cat = lambda xs, shape: np.concatenate(xs) if xs else np.zeros(shape)  # noqa: E731
     poses, widths = cat(poses, (0, 4, 4)), cat(widths, (0,))
     scores, out_ids = cat(scores, (0,)), cat(out_ids, (0,)).astype(np.int64)
     if points is not None and len(points) and len(poses):
         poses = centre_on_closing_axis(poses, widths, points, voxel_size)
+        # A voxel at the grid's edge may be centred up to half a voxel out: keep it in its grid.
+        g_of = cat(grid_of, (0,)).astype(np.int64)
+        poses[:, :3, 3] = np.clip(poses[:, :3, 3], origins[g_of], origins[g_of] + r * voxel_size)
         # Among the grids that hold the TCP (the grid's own always does), the nearest object owns it.
         near = nearest_object(poses[:, :3, 3], points, point_ids, ids, origins, origins + r * voxel_size)
         out_ids = np.where(near != 0, near, out_ids)
