@@ -94,12 +94,8 @@ fn falls_asleep_undamped(scene: &Scene, params: &SettleParams) -> Result<(), Str
         return Ok(());
     }
     let mut sw = SceneWorld::build(scene, &params.world).map_err(|e| e.to_string())?;
-    let steps = (params.undamped_rest_time / params.world.dt as Real).ceil() as usize;
-    for _ in 0..steps {
-        sw.world.step();
-        if sw.bodies.iter().all(|h| sw.world.bodies[*h].is_sleeping()) {
-            return Ok(());
-        }
+    if sw.step_until_asleep((params.undamped_rest_time / params.world.dt as Real).ceil() as usize) {
+        return Ok(());
     }
     let speed = |h: &RigidBodyHandle| sw.world.bodies[*h].angvel().length() + sw.world.bodies[*h].linvel().length();
     let (i, h) =

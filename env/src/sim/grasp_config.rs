@@ -84,7 +84,7 @@ pub struct GraspConfig {
     /// Coulomb friction of the gripper's colliders (default 1.0, range 0-2); rapier averages
     /// it with the object's.
     pub gripper_friction: Real,
-    /// Start at the grasp pose when the straight approach clears every shape by 5 mm in a
+    /// Start at the grasp pose when the straight approach clears every shape by 2 mm in a
     /// scene at rest (default true): the physics would only carry the gripper through empty
     /// space. False simulates every approach step.
     pub skip_free_approach: bool,

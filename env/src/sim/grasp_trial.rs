@@ -119,20 +119,14 @@ impl GraspWorld {
     /// The world owns (cheap, shared) copies of both, so it can live in a Python object.
     pub fn new(scene: &Scene, gripper: &GripperModel, config: &GraspConfig) -> Result<GraspWorld, SimError> {
         config.validate()?;
-        let sw = SceneWorld::build(scene, &config.world)?;
-        let SceneWorld { mut world, table, bodies: object_bodies, colliders: object_colliders } = sw;
+        let mut sw = SceneWorld::build(scene, &config.world)?;
         // Let the resting objects fall asleep before the gripper joins (stepping
         // it would leave its joints' impulses in the snapshot), so a trial simulates only
         // what the gripper touches (contact wakes a body). rapier sleeps a body after 2 s at
         // rest; objects that never settle stay awake and are simulated as before.
-        for _ in 0..(SLEEP_WAIT / config.world.dt as Real) as usize {
-            if object_bodies.iter().all(|h| world.bodies[*h].is_sleeping()) {
-                break;
-            }
-            world.step();
-        }
+        let settled = sw.step_until_asleep((SLEEP_WAIT / config.world.dt as Real) as usize);
+        let SceneWorld { mut world, table, bodies: object_bodies, colliders: object_colliders } = sw;
         let rest_poses = object_bodies.iter().map(|h| from_glam_pose(world.bodies[*h].position())).collect();
-        let settled = object_bodies.iter().all(|h| world.bodies[*h].is_sleeping());
         let park = Isometry3::translation(0.0, 0.0, PARK_HEIGHT);
         let q_open = gripper.manifest.open_value;
         let poses = gripper.link_poses(q_open);

@@ -111,6 +111,18 @@ impl SceneWorld {
         from_glam_pose(self.world.bodies[self.bodies[i]].position())
     }
 
+    /// Steps the world until every object sleeps, at most `max_steps` times; whether they all do.
+    pub fn step_until_asleep(&mut self, max_steps: usize) -> bool {
+        let asleep = |sw: &SceneWorld| sw.bodies.iter().all(|h| sw.world.bodies[*h].is_sleeping());
+        for _ in 0..max_steps {
+            if asleep(self) {
+                return true;
+            }
+            self.world.step();
+        }
+        asleep(self)
+    }
+
     /// The largest linear speed (m/s) and angular speed (rad/s) over all objects.
     pub fn max_speeds(&self) -> (f32, f32) {
         self.bodies.iter().fold((0.0f32, 0.0f32), |(v, w), h| {
