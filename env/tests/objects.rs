@@ -125,10 +125,10 @@ fn bowls_are_concave_and_mug_cavities_are_open() {
 
 #[test]
 fn convex_parts_are_closed_convex_and_add_up_to_the_mesh() {
-    let (_, models) = default_set();
+    let (set, models) = default_set();
     // Per category: most parts, lowest and highest volume ratio.
     let mut stats = [(0usize, f64::MAX, f64::MIN); 4];
-    for m in models {
+    for (i, m) in models.iter().enumerate() {
         let (lo, hi) = m.mesh.aabb();
         let mut sum = 0.0;
         for (k, part) in m.parts.iter().enumerate() {
@@ -146,7 +146,11 @@ fn convex_parts_are_closed_convex_and_add_up_to_the_mesh() {
             assert!(inside, "{} part {k} spans {plo:?}-{phi:?}, outside {lo:?}-{hi:?}", m.id);
             sum += part.volume();
         }
-        let ratio = sum / m.mesh.volume();
+        let filled = match &set.recipes[i].shape {
+            Shape::Bowl(b) => b.filled_recess_volume(),
+            _ => 0.0,
+        };
+        let ratio = (sum - filled) / m.mesh.volume();
         let (min, max) = match m.category {
             Category::Can | Category::Bottle => (0.99, 1.01),
             Category::Bowl | Category::Mug => (0.97, 1.08),

@@ -8,7 +8,7 @@ use urdf_rs::{Geometry, JointType};
 
 use super::{DEFAULT_DENSITY, GripperError, GripperJoint, GripperLink, GripperManifest, GripperModel, JointKind};
 use crate::math::{Isometry3, Point3, Real, Translation3, UnitQuaternion, Vector3, to_glam_pose, to_glam_vector};
-use crate::sim::resting_hull;
+use crate::sim::collision_hull;
 
 /// Sides of the prism that stands in for a URDF cylinder (parry's cylinder contacts rock).
 const CYLINDER_SIDES: usize = 24;
@@ -372,7 +372,7 @@ fn geometry_shape(ctx: &Ctx, link: &str, g: &Geometry) -> Result<SharedShape, Gr
 
 fn hull(ctx: &Ctx, link: &str, what: &str, pts: &[Point3]) -> Result<SharedShape, GripperError> {
     let g: Vec<_> = pts.iter().map(crate::math::to_glam_point).collect();
-    resting_hull(&g).ok_or_else(|| GripperError::Mesh {
+    collision_hull(&g).ok_or_else(|| GripperError::Mesh {
         path: ctx.path.into(),
         link: link.into(),
         filename: what.into(),

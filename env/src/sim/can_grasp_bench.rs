@@ -105,7 +105,7 @@ impl Trial {
         let table = w.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.025)));
         w.insert_collider(ColliderBuilder::cuboid(0.5, 0.5, 0.025).friction(FRICTION), Some(table));
         // Dropped from 0.1 mm: an exactly touching start can get a wrong first normal.
-        let can = w.insert_body(RigidBodyBuilder::dynamic().translation(Vector::new(0.0, 0.0, CAN_H / 2.0 + 1e-4)));
+        let can = w.insert_body(params.dynamic_body().translation(Vector::new(0.0, 0.0, CAN_H / 2.0 + 1e-4)));
         w.insert_collider(ColliderBuilder::new(prism(CAN_R, CAN_H)).mass(CAN_MASS).friction(FRICTION), Some(can));
         let mut neighbours = Vec::new();
         if clutter {
@@ -120,7 +120,8 @@ impl Trial {
                     (SharedShape::cuboid(hx, hy, hz), hz, a, 0.15)
                 };
                 let b = w.insert_body(
-                    RigidBodyBuilder::dynamic()
+                    params
+                        .dynamic_body()
                         .translation(Vector::new(x, y, hz + 1e-4))
                         .rotation(Vector::new(0.0, 0.0, yaw)),
                 );
@@ -141,8 +142,7 @@ impl Trial {
         let mut joints = [ImpulseJointHandle::invalid(); 2];
         for (s, sign) in [1.0f32, -1.0].into_iter().enumerate() {
             let y = sign * (TRAVEL + FINGER_HALF[1]);
-            let f =
-                w.insert_body(RigidBodyBuilder::dynamic().translation(Vector::new(0.0, y, PALM_START_Z + FINGER_Z)));
+            let f = w.insert_body(params.dynamic_body().translation(Vector::new(0.0, y, PALM_START_Z + FINGER_Z)));
             w.insert_collider(
                 ColliderBuilder::cuboid(FINGER_HALF[0], FINGER_HALF[1], FINGER_HALF[2])
                     .mass(FINGER_MASS)

@@ -41,7 +41,9 @@ impl Default for PlannerParams {
     }
 }
 
-/// Every knob of a grasp trial. The defaults follow VGN's protocol with a 20 cm lift.
+/// Every knob of a grasp trial. The defaults follow VGN's protocol, 10 cm lift included (a
+/// 20 cm lift at the same speed kept 95.5% of 200 labels, where re-seeding keeps 88%, and took
+/// a third longer).
 ///
 /// # Example
 /// ```
@@ -65,9 +67,9 @@ pub struct GraspConfig {
     pub width_margin: Real,
     /// Closing time, s (default 0.5, range 0.05-5); the drive target ramps shut over the first half.
     pub close_time: Real,
-    /// Lift along world +z, m (default 0.2, range 0-1).
+    /// Lift along world +z, m (default 0.1, VGN's; range 0-1).
     pub lift_height: Real,
-    /// Lift duration, s (default 1.0, range 0.05-10).
+    /// Lift duration, s (default 0.5, range 0.05-10).
     pub lift_time: Real,
     /// Shake cycles after the lift, along world z and then grasp y (default 0 = off, range 0-20).
     pub shake_cycles: u32,
@@ -75,7 +77,7 @@ pub struct GraspConfig {
     pub shake_amplitude: Real,
     /// Shake frequency, Hz (default 2, range 0.1-10).
     pub shake_frequency: Real,
-    /// The target's lowest point must end above this height, m (default 0.1, range 0-lift_height).
+    /// The target's lowest point must end above this height, m (default 0.05, range 0-lift_height).
     pub hold_height: Real,
     /// A neighbour tilting more than this is disturbed, rad (default 15°, range 0-π).
     pub max_neighbour_tilt: Real,
@@ -84,8 +86,8 @@ pub struct GraspConfig {
     /// Coulomb friction of the gripper's colliders (default 1.0, range 0-2); rapier averages
     /// it with the object's.
     pub gripper_friction: Real,
-    /// Start at the grasp pose when the straight approach clears every shape by 2 mm in a
-    /// scene at rest (default true): the physics would only carry the gripper through empty
+    /// Start at the grasp pose when the straight approach clears every shape by the contact
+    /// prediction distance (`WorldParams::contact_prediction_distance`) in a scene at rest (default true): the physics would only carry the gripper through empty
     /// space. False simulates every approach step.
     pub skip_free_approach: bool,
     /// The planner and its noise.
@@ -100,12 +102,12 @@ impl Default for GraspConfig {
             approach_speed: 0.1,
             width_margin: 0.02,
             close_time: 0.5,
-            lift_height: 0.2,
-            lift_time: 1.0,
+            lift_height: 0.1,
+            lift_time: 0.5,
             shake_cycles: 0,
             shake_amplitude: 0.02,
             shake_frequency: 2.0,
-            hold_height: 0.1,
+            hold_height: 0.05,
             max_neighbour_tilt: 15f64.to_radians(),
             max_neighbour_shift: 0.02,
             gripper_friction: 1.0,

@@ -31,10 +31,12 @@ const DAMPING_RATIO: Real = 0.01;
 const LET_GO_CHECK: usize = 12;
 /// Longest wait for the scene's objects to fall asleep before the snapshot, s.
 const SLEEP_WAIT: Real = 4.0;
-/// Clearance, m, that makes the approach free space: rapier's contact prediction distance, the
-/// gap inside which it starts to track a contact. On 1,000 trials in a 10-object scene, skipping
-/// such approaches kept 98.5% of the labels (the same trials seeded anew keep 86.5%).
-const FREE_MARGIN: Real = 0.002;
+/// Gap, m, at or below which a pair of colliders touches. rapier reports every contact within
+/// its prediction distance as active (3 mm here, up to 2 cm for fast pairs, 2 cm in rapier's
+/// own default), and counting those as touches aborted approaches 2 cm above the table and
+/// kept targets that had left a finger; 1 mm covers the staleness of a recycled contact
+/// (`WorldParams::contact_recycle_distance`).
+const TOUCH_DISTANCE: f32 = 0.001;
 
 /// Every part of a rapier world that carries state; the pipelines are workspaces and start fresh.
 #[derive(Clone)]
@@ -144,7 +146,7 @@ impl GraspWorld {
                     mp.principal_inertia() * scale,
                     mp.principal_inertia_local_frame,
                 );
-                RigidBodyBuilder::dynamic().additional_mass_properties(mp)
+                config.world.dynamic_body().additional_mass_properties(mp)
             };
             let body = world.insert_body(builder.pose(to_glam_pose(&(park * poses[k]))));
             for (at, shape) in &link.shapes {
@@ -298,7 +300,9 @@ impl GraspWorld {
         let pregrasp_executed = back(&executed, cfg.pregrasp_distance);
         if cfg.skip_free_approach
             && self.settled
-            && !open_shape.sweep_hits(&self.collision, &pregrasp_executed, &approach, FREE_MARGIN)
+            // Clearing rapier's prediction distance, the approach makes no contact at all. On
+            // 1,000 trials in a 10-object scene this kept 98.5% of the labels (re-seeding keeps 86.5%).
+            && !open_shape.sweep_hits(&self.collision, &pregrasp_executed, &approach, cfg.world.contact_prediction_distance as Real)
         {
             self.place_gripper(&mut world, &executed, q_pre);
         } else {
@@ -461,7 +465,7 @@ impl GraspWorld {
 
     fn touches_table(&self, world: &PhysicsWorld) -> bool {
         world.contact_pairs_with(self.table).any(|p| {
-            p.has_any_active_contact() && {
+            touches(p) && {
                 let other = if p.collider1 == self.table { p.collider2 } else { p.collider1 };
                 world.colliders.get(other).is_some_and(|c| c.user_data & GRIPPER_TAG != 0)
             }
@@ -470,7 +474,7 @@ impl GraspWorld {
 
     fn touch_sides(&self, world: &PhysicsWorld, target: ColliderHandle) -> [bool; 2] {
         let mut sides = [false; 2];
-        for p in world.contact_pairs_with(target).filter(|p| p.has_any_active_contact()) {
+        for p in world.contact_pairs_with(target).filter(|p| touches(p)) {
             let other = if p.collider1 == target { p.collider2 } else { p.collider1 };
             let Some(c) = world.colliders.get(other) else { continue };
             if c.user_data & GRIPPER_TAG != 0
@@ -487,7 +491,11 @@ impl GraspWorld {
     }
 }
 
-/// `pose` moved back by `d` along its approach (grasp z).
+/// Whether a contact pair has a point within [`TOUCH_DISTANCE`].
+fn touches(pair: &ContactPair) -> bool {
+    pair.manifolds().iter().any(|m| m.points.iter().any(|c| c.dist <= TOUCH_DISTANCE))
+}
+
 /// The drive value `g` opens to before `grasp`: its width plus the configured margin.
 pub(crate) fn pre_shape(g: &GripperModel, config: &GraspConfig, grasp: &Grasp) -> Real {
     g.drive_for_width((grasp.width + config.width_margin).min(g.manifest.max_width))
@@ -502,6 +510,7 @@ pub(crate) fn gripper_shape(g: &GripperModel, q: Real) -> GripperShape {
     GripperShape::new(v)
 }
 
+/// `pose` moved back by `d` along its approach (grasp z).
 pub(crate) fn back(pose: &Isometry3, d: Real) -> Isometry3 {
     pose * Translation3::new(0.0, 0.0, -d)
 }

@@ -8,7 +8,8 @@ pub use self::grasp::Grasp;
 pub use self::grasp_config::{GraspConfig, PlannerParams};
 pub use self::grasp_trial::{GraspWorld, simulate_grasp, simulate_grasps};
 pub use self::outcome::{FailureReason, Outcome};
-pub use self::world::{MAX_FACE_VERTICES, SceneWorld, WorldParams, resting_hull};
+pub use self::piece_dispatcher::PieceDispatcher;
+pub use self::world::{HULL_TOLERANCE, MAX_FACE_VERTICES, SceneWorld, WorldParams, collision_hull, resting_hull};
 
 mod can_grasp_bench;
 mod cloud_collision;
@@ -17,6 +18,7 @@ mod grasp;
 mod grasp_config;
 mod grasp_trial;
 mod outcome;
+mod piece_dispatcher;
 mod planner_noise;
 pub(crate) mod shape_query;
 pub(crate) mod world;

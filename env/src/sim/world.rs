@@ -1,6 +1,9 @@
 use rapier3d::prelude::*;
 
+use rapier3d::parry::query::{DefaultQueryDispatcher, QueryDispatcher};
+
 use super::SimError;
+use super::piece_dispatcher::PieceDispatcher;
 use crate::math::{Isometry3, from_glam_pose, to_glam_point, to_glam_pose};
 use crate::scene::Scene;
 
@@ -22,6 +25,16 @@ pub struct WorldParams {
     /// contacts for its whole closing stroke, and 46% of trials succeeded where fresh contacts
     /// give 70% (`label_outcomes_do_not_depend_on_the_free_approach`).
     pub contact_recycle_distance: f32,
+    /// Gap, m, inside which rapier tracks a pair's contacts and hands them to the solver as
+    /// speculative constraints (default 0.003). rapier's 0.02 tracks every convex piece within
+    /// 2 cm of a finger and cost a third of a trial's time; at 0.002, a millimetre over the
+    /// recycled contacts' reach, the Robotiq's linkage pads held a 6 cm can at 1 of 5 grasp
+    /// depths, and at 0.003 at all 5.
+    pub contact_prediction_distance: f32,
+    /// Longest prediction, m, for a pair moving fast: a dynamic body's pairs predict as far as
+    /// the body moves in a step, up to this (rapier's soft CCD; default 0.02, an object falling
+    /// at 4.8 m/s at 240 Hz).
+    pub fast_prediction_distance: f32,
     /// Gravity along z, m/s² (default −9.81).
     pub gravity: f32,
     /// Half thickness of the table slab below z = 0, m (default 0.025).
@@ -35,6 +48,8 @@ impl Default for WorldParams {
             contact_frequency: 120.0,
             solver_iterations: 4,
             contact_recycle_distance: 0.001,
+            contact_prediction_distance: 0.003,
+            fast_prediction_distance: 0.02,
             gravity: -9.81,
             table_half_thickness: 0.025,
         }
@@ -54,6 +69,12 @@ impl WorldParams {
         ip.max_ccd_substeps = 0;
         ip.contact_recycling = self.contact_recycle_distance > 0.0;
         ip.normalized_contact_recycle_distance = self.contact_recycle_distance / ip.length_unit;
+        ip.normalized_prediction_distance = self.contact_prediction_distance / ip.length_unit;
+    }
+
+    /// A dynamic body whose contacts are predicted as these settings say.
+    pub fn dynamic_body(&self) -> RigidBodyBuilder {
+        RigidBodyBuilder::dynamic().soft_ccd_prediction(self.fast_prediction_distance)
     }
 }
 
@@ -74,6 +95,7 @@ impl SceneWorld {
     /// object's mass spread uniformly over them.
     pub fn build(scene: &Scene, params: &WorldParams) -> Result<SceneWorld, SimError> {
         let mut world = PhysicsWorld::new();
+        world.narrow_phase = NarrowPhase::with_query_dispatcher(PieceDispatcher.chain(DefaultQueryDispatcher));
         world.gravity = Vector::new(0.0, 0.0, params.gravity);
         params.apply(&mut world.integration_parameters);
 
@@ -94,8 +116,7 @@ impl SceneWorld {
                 }
             }
             let shape = compound_shape(m)?;
-            let body =
-                world.insert_body(RigidBodyBuilder::dynamic().pose(to_glam_pose(&obj.pose)).user_data(i as u128));
+            let body = world.insert_body(params.dynamic_body().pose(to_glam_pose(&obj.pose)).user_data(i as u128));
             let col = world.insert_collider(
                 ColliderBuilder::new(shape).mass(m.mass as f32).friction(m.friction as f32).user_data(i as u128),
                 Some(body),
@@ -143,7 +164,7 @@ pub(crate) fn compound_shape(model: &crate::objects::ObjectModel) -> Result<Shar
     let mut shapes = Vec::with_capacity(model.parts.len());
     for (k, part) in model.parts.iter().enumerate() {
         let pts: Vec<Vector> = part.vertices.iter().map(to_glam_point).collect();
-        let hull = resting_hull(&pts).ok_or_else(|| SimError::DegeneratePart {
+        let hull = collision_hull(&pts).ok_or_else(|| SimError::DegeneratePart {
             object: model.id.clone(),
             part: k,
             points: pts.len(),
@@ -154,6 +175,56 @@ pub(crate) fn compound_shape(model: &crate::objects::ObjectModel) -> Result<Shar
         return Err(SimError::DegeneratePart { object: model.id.clone(), part: 0, points: 0 });
     }
     Ok(SharedShape::compound(shapes))
+}
+
+/// Farthest a collision hull may lie inside the piece it stands for, m. A gripped 6.6 cm can
+/// becomes an 18-gon prism instead of an 80-gon one; parry's support queries scan every
+/// vertex, and on a 10-object scene the narrow phase was half of a trial's time.
+pub const HULL_TOLERANCE: f32 = 5e-4;
+
+/// A piece's collision shape: [`resting_hull`] of the fewest of its hull vertices, greedily
+/// chosen, whose hull has every dropped vertex within [`HULL_TOLERANCE`] of it.
+pub fn collision_hull(points: &[Vector]) -> Option<SharedShape> {
+    resting_hull(&hull_subset(points, HULL_TOLERANCE)?)
+}
+
+/// Vertices of the convex hull of `points` that keep every other hull vertex within `tol` of
+/// their own hull: seeded with spread-out vertices, then the worst one added until none is off
+/// by more (the greedy order quickhull itself uses). Deterministic; ties go to the lower index.
+fn hull_subset(points: &[Vector], tol: f32) -> Option<Vec<Vector>> {
+    /// Seed vertices; fewer than four could be coplanar.
+    const SEED: usize = 8;
+    let full = SharedShape::convex_hull(points)?;
+    let all = full.as_convex_polyhedron()?.points();
+    if all.len() <= SEED {
+        return Some(all.to_vec());
+    }
+    // Farthest-point seeds from the first vertex.
+    let mut keep = vec![0usize];
+    let mut gap: Vec<f32> = all.iter().map(|p| (*p - all[0]).length_squared()).collect();
+    while keep.len() < SEED {
+        let next = argmax(&gap);
+        keep.push(next);
+        gap.iter_mut().zip(all).for_each(|(g, p)| *g = g.min((*p - all[next]).length_squared()));
+    }
+    loop {
+        let subset: Vec<Vector> = keep.iter().map(|&i| all[i]).collect();
+        let Some(hull) = ConvexPolyhedron::from_convex_hull(&subset) else {
+            // Coplanar seeds: fall back to the whole hull rather than guess.
+            return Some(all.to_vec());
+        };
+        let off: Vec<f32> = all.iter().map(|p| hull.distance_to_local_point(*p, true)).collect();
+        let worst = argmax(&off);
+        if off[worst] <= tol || keep.len() == all.len() {
+            return Some(subset);
+        }
+        keep.push(worst);
+    }
+}
+
+/// Index of the largest value, the first on ties.
+fn argmax(v: &[f32]) -> usize {
+    v.iter().enumerate().fold(0, |best, (i, x)| if *x > v[best] { i } else { best })
 }
 
 /// The convex hull of `points`, reshaped so that no face has more than

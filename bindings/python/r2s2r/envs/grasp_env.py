@@ -13,7 +13,7 @@ PROTOCOL_VERSION = 1
 
 class R2S2RGraspEnv(gym.Env):
     """One grasp attempt in one tabletop scene, executed by a floating parallel-jaw gripper in
-    rapier (plan, approach, close with force-limited fingers, lift 20 cm, judge).
+    rapier (plan, approach, close with force-limited fingers, lift 10 cm, judge).
 
     ## Description
     ``reset`` draws a scene from the scene set (seeded), builds its variant (original, or its

@@ -2,9 +2,9 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::Build;
-use crate::math::Real;
+use crate::math::{Point3, Real};
 use crate::mesh::TriMesh;
-use crate::objects::revolve::{Profile, revolve, rim_pairs, rim_profile, wall_parts};
+use crate::objects::revolve::{Profile, convex_hull, revolve, rim_pairs, rim_profile, ring_point, wall_parts};
 
 /// A thin-walled bowl: a half-ellipsoidal shell of constant thickness on a foot ring, with the
 /// bottom centre recessed inside the foot.
@@ -53,6 +53,13 @@ impl BowlShape {
             foot_height,
             rounded_rim: rng.random_bool(0.5),
         }
+    }
+
+    /// Volume the collision pieces add to the mesh, m³: the recess inside the foot ring, below
+    /// its top, is solid in them (a 40-gon prism, as the ring is revolved).
+    pub fn filled_recess_volume(&self) -> Real {
+        let r = self.foot_radius - self.foot_width;
+        0.5 * SEGMENTS as Real * r * r * (std::f64::consts::TAU / SEGMENTS as Real).sin() * self.foot_height
     }
 
     /// Height of the inner bottom centre above the table, m.
@@ -127,9 +134,17 @@ impl Build for BowlShape {
         let shell_outer: Vec<(Real, Real)> = outer.iter().copied().chain(rim_outer).collect();
         let shell_inner: Vec<(Real, Real)> = inner.iter().copied().chain(rim_inner).collect();
         let mut parts = wall_parts(&shell_outer, &shell_inner, SEGMENTS, PART_TOLERANCE);
+        // Up to the recess's top the foot ring and the recess it encloses are one solid disc:
+        // the recess faces only the table, and a ring would stand on it as 40 thin sectors (40
+        // contact manifolds each step a bowl is held). Above the disc the ring goes on as
+        // sectors up to the shell.
+        let disc: Vec<Point3> = (0..SEGMENTS)
+            .flat_map(|j| [ring_point(rf, 0.0, j, SEGMENTS), ring_point(rf, self.foot_height, j, SEGMENTS)])
+            .collect();
+        parts.push(convex_hull(&disc));
         parts.extend(wall_parts(
-            &[(rf, 0.0), outer[foot + 1]],
-            &[(rf - rw, 0.0), outer[foot]],
+            &[(rf, self.foot_height), outer[foot + 1]],
+            &[(rf - rw, self.foot_height), outer[foot]],
             SEGMENTS,
             PART_TOLERANCE,
         ));

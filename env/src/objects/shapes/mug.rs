@@ -179,13 +179,17 @@ impl Build for MugShape {
         mesh.triangles.extend(loft(&rings, body_runs_forward));
 
         let (rim_outer, rim_inner) = rim_pairs(&rim);
-        let outer: Vec<(Real, Real)> =
-            [(r - BEVEL, 0.0), (r, BEVEL), (r, self.rim_base())].into_iter().chain(rim_outer).collect();
+        // Below the inner bottom the mug is solid: the bevelled base and the foot of the wall
+        // are one convex piece, so a mug stands on the table with one contact manifold, not
+        // one per wall sector (33 of them cost a held mug twice a can's simulation time).
+        let outer: Vec<(Real, Real)> = [(r, self.bottom), (r, self.rim_base())].into_iter().chain(rim_outer).collect();
         let inner: Vec<(Real, Real)> =
-            [(r - t, 0.0), (r - t, BEVEL), (r - t, self.rim_base())].into_iter().chain(rim_inner).collect();
+            [(r - t, self.bottom), (r - t, self.rim_base())].into_iter().chain(rim_inner).collect();
         let mut parts = wall_parts(&outer, &inner, SEGMENTS, PART_TOLERANCE);
         let base: Vec<Point3> = (0..SEGMENTS)
-            .flat_map(|j| [ring_point(r - t, 0.0, j, SEGMENTS), ring_point(r - t, self.bottom, j, SEGMENTS)])
+            .flat_map(|j| {
+                [(r - BEVEL, 0.0), (r, BEVEL), (r, self.bottom)].map(|(rr, z)| ring_point(rr, z, j, SEGMENTS))
+            })
             .collect();
         parts.push(convex_hull(&base));
         parts.extend(tube_parts(&ring_points, PART_TOLERANCE));
