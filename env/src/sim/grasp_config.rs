@@ -65,7 +65,8 @@ pub struct GraspConfig {
     /// Extra opening over the grasp's width while approaching, m (default 0.02, range 0-0.3);
     /// the opening is capped at the gripper's `max_width`.
     pub width_margin: Real,
-    /// Closing time, s (default 0.5, range 0.05-5); the drive target ramps shut over the first half.
+    /// Closing time, s (default 0.5, range 0.05-5); the drive target ramps shut over the first
+    /// half, and the squeeze after it ends early once the fingers stand still for 50 ms.
     pub close_time: Real,
     /// Lift along world +z, m (default 0.1, VGN's; range 0-1).
     pub lift_height: Real,
@@ -86,9 +87,11 @@ pub struct GraspConfig {
     /// Coulomb friction of the gripper's colliders (default 1.0, range 0-2); rapier averages
     /// it with the object's.
     pub gripper_friction: Real,
-    /// Start at the grasp pose when the straight approach clears every shape by the contact
-    /// prediction distance (`WorldParams::contact_prediction_distance`) in a scene at rest (default true): the physics would only carry the gripper through empty
-    /// space. False simulates every approach step.
+    /// In a scene at rest, start the approach's physics at its last step before the gripper
+    /// first comes within the contact prediction distance
+    /// (`WorldParams::contact_prediction_distance`) of a shape, or at the grasp pose when it
+    /// never does (default true): before that the physics only carries the gripper through
+    /// empty space. False simulates every approach step.
     pub skip_free_approach: bool,
     /// The planner and its noise.
     pub planner: PlannerParams,

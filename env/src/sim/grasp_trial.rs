@@ -29,6 +29,10 @@ const MIN_LINK_MASS: f32 = 0.05;
 const DAMPING_RATIO: Real = 0.01;
 /// Steps between checks, during the lift, that the target is still between the fingers.
 const LET_GO_CHECK: usize = 12;
+/// Opening speed, m/s, below which the squeezing fingers stand still.
+const STALL_SPEED: Real = 0.002;
+/// Steps the fingers must stand still to end the squeeze early (50 ms at 240 Hz).
+const STALL_STEPS: usize = 12;
 /// Longest wait for the scene's objects to fall asleep before the snapshot, s.
 const SLEEP_WAIT: Real = 4.0;
 /// Gap, m, at or below which a pair of colliders touches. rapier reports every contact within
@@ -294,37 +298,51 @@ impl GraspWorld {
         let steps = |t: Real| ((t / dt).round() as usize).max(1);
 
         // Approach: contact with the table aborts (VGN); touching objects is left to the physics.
-        // When the straight approach keeps clear of everything in a settled scene, the physics
-        // would only carry the gripper through empty space, so the trial starts at the grasp pose.
+        // In a settled scene the physics would only carry the gripper through empty space until
+        // it first comes within rapier's prediction distance of a shape (before that there is
+        // no contact at all), so the trial starts at the last approach step before that point,
+        // or at the grasp pose when the whole approach is free.
         let approach = executed.rotation * Vector3::z() * cfg.pregrasp_distance;
         let pregrasp_executed = back(&executed, cfg.pregrasp_distance);
-        if cfg.skip_free_approach
-            && self.settled
-            // Clearing rapier's prediction distance, the approach makes no contact at all. On
-            // 1,000 trials in a 10-object scene this kept 98.5% of the labels (re-seeding keeps 86.5%).
-            && !open_shape.sweep_hits(&self.collision, &pregrasp_executed, &approach, cfg.world.contact_prediction_distance as Real)
-        {
+        let margin = cfg.world.contact_prediction_distance as Real;
+        let free = if cfg.skip_free_approach && self.settled {
+            open_shape.free_fraction(&self.collision, &pregrasp_executed, &approach, margin)
+        } else {
+            0.0
+        };
+        let n = steps(cfg.pregrasp_distance / cfg.approach_speed);
+        let at = |k: usize| back(&executed, cfg.pregrasp_distance * (1.0 - k as Real / n as Real));
+        if free >= 1.0 {
             self.place_gripper(&mut world, &executed, q_pre);
         } else {
-            self.place_gripper(&mut world, &pregrasp_executed, q_pre);
-            let n = steps(cfg.pregrasp_distance / cfg.approach_speed);
-            for k in 1..=n {
-                let d = cfg.pregrasp_distance * (1.0 - k as Real / n as Real);
-                self.step(&mut world, &back(&executed, d), q_pre, 0.0);
+            let first = (free * n as Real).floor() as usize;
+            self.place_gripper(&mut world, &at(first), q_pre);
+            for k in first + 1..=n {
+                self.step(&mut world, &at(k), q_pre, 0.0);
                 out.steps += 1;
                 if self.touches_table(&world) {
                     return fail(out, FailureReason::CollisionOnApproach);
                 }
             }
         }
-        // Close: ramp the drive shut over the first half, then let the motors squeeze.
+        // Close: ramp the drive shut over the first half, then let the motors squeeze until the
+        // fingers have stood still for a while (or the time is up).
         let q_closed = g.manifest.closed_value;
         let n = steps(cfg.close_time);
+        let (mut width, mut still) = (Real::NAN, 0);
         for k in 1..=n {
             let s = (2.0 * k as Real / n as Real).min(1.0);
             let rate = if s < 1.0 { (q_closed - q_pre) / (0.5 * cfg.close_time) } else { 0.0 };
             self.step(&mut world, &executed, q_pre + (q_closed - q_pre) * s, rate);
             out.steps += 1;
+            if s == 1.0 {
+                let now = g.width_for_drive(self.drive_value(&world));
+                still = if (now - width).abs() < STALL_SPEED * dt { still + 1 } else { 0 };
+                width = now;
+                if still == STALL_STEPS {
+                    break;
+                }
+            }
         }
         out.width = g.width_for_drive(self.drive_value(&world));
         let target_col = self.object_colliders[target];

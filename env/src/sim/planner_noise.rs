@@ -88,10 +88,10 @@ impl GripperShape {
         })
     }
 
-    /// Whether the gripper, moved in a straight line from `tcp` by `shift` (world frame, the
-    /// orientation held), comes within `margin` of any scene shape on the way (parry's exact
-    /// shape cast, not samples along the line).
-    pub(crate) fn sweep_hits(&self, scene: &CollisionScene, tcp: &Isometry3, shift: &Vector3, margin: Real) -> bool {
+    /// How far the gripper, moved in a straight line from `tcp` by `shift` (world frame, the
+    /// orientation held), gets before it first comes within `margin` of a scene shape, as a
+    /// fraction of `shift`: 1 when it never does (parry's exact shape cast, not samples).
+    pub(crate) fn free_fraction(&self, scene: &CollisionScene, tcp: &Isometry3, shift: &Vector3, margin: Real) -> Real {
         let velocity = to_glam_vector(shift);
         let options = ShapeCastOptions {
             max_time_of_impact: 1.0,
@@ -99,15 +99,23 @@ impl GripperShape {
             stop_at_penetration: true,
             compute_impact_geometry_on_penetration: false,
         };
-        self.shapes.iter().any(|(local, gs, gc, gr)| {
+        let mut free: Real = 1.0;
+        for (local, gs, gc, gr) in &self.shapes {
             let pose = to_glam_pose(&(tcp * local));
             let centre = tcp * gc;
-            scene.shapes.iter().any(|(sp, ss, sc, sr)| {
-                segment_point_distance(&centre, shift, sc) <= gr + sr + margin
-                    && query::cast_shapes(&pose, velocity, gs.as_ref(), sp, Vector::ZERO, ss.as_ref(), options)
-                        .map_or(true, |hit| hit.is_some())
-            })
-        })
+            for (sp, ss, sc, sr) in &scene.shapes {
+                if segment_point_distance(&centre, shift, sc) > gr + sr + margin {
+                    continue;
+                }
+                let toi = match query::cast_shapes(&pose, velocity, gs.as_ref(), sp, Vector::ZERO, ss.as_ref(), options)
+                {
+                    Ok(hit) => hit.map_or(1.0, |h| h.time_of_impact as Real),
+                    Err(_) => 0.0,
+                };
+                free = free.min(toi);
+            }
+        }
+        free
     }
 }
 

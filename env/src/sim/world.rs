@@ -209,11 +209,12 @@ fn hull_subset(points: &[Vector], tol: f32) -> Option<Vec<Vector>> {
     }
     loop {
         let subset: Vec<Vector> = keep.iter().map(|&i| all[i]).collect();
-        let Some(hull) = ConvexPolyhedron::from_convex_hull(&subset) else {
+        let Some(planes) = face_planes(&subset) else {
             // Coplanar seeds: fall back to the whole hull rather than guess.
             return Some(all.to_vec());
         };
-        let off: Vec<f32> = all.iter().map(|p| hull.distance_to_local_point(*p, true)).collect();
+        let off: Vec<f32> =
+            all.iter().map(|p| planes.iter().map(|(n, d)| n.dot(*p) - d).fold(f32::MIN, f32::max)).collect();
         let worst = argmax(&off);
         if off[worst] <= tol || keep.len() == all.len() {
             return Some(subset);
@@ -222,13 +223,50 @@ fn hull_subset(points: &[Vector], tol: f32) -> Option<Vec<Vector>> {
     }
 }
 
+/// The outward face planes `(normal, offset)` of the convex hull of `points`, if it has volume.
+/// How far a point lies outside is its largest signed distance to them: parry's GJK point query
+/// put a hull's own near-collinear vertex 4.4 mm away from it.
+fn face_planes(points: &[Vector]) -> Option<Vec<(Vector, f32)>> {
+    let (v, t) = rapier3d::parry::transformation::convex_hull(points);
+    if t.len() < 4 {
+        return None;
+    }
+    let inside = v.iter().copied().sum::<Vector>() / v.len() as f32;
+    let planes: Vec<(Vector, f32)> = t
+        .iter()
+        .filter_map(|&[a, b, c]| {
+            let (a, b, c) = (v[a as usize], v[b as usize], v[c as usize]);
+            let n = (b - a).cross(c - a).try_normalize()?;
+            let n = if n.dot(inside - a) > 0.0 { -n } else { n };
+            Some((n, n.dot(a)))
+        })
+        .collect();
+    (planes.len() >= 4).then_some(planes)
+}
+
 /// Index of the largest value, the first on ties.
 fn argmax(v: &[f32]) -> usize {
     v.iter().enumerate().fold(0, |best, (i, x)| if *x > v[best] { i } else { best })
 }
 
+/// Indices of four vertices of `ring` spread over it: the one farthest from `centre`, then
+/// each time the one farthest from those already picked. Picking by position, not by place in
+/// the ring, keeps the quad wide on faces whose vertices bunch up (a simplified hull's base:
+/// ring places 0, n/4, n/2, 3n/4 once left a can standing on a sliver, tilted 3.6°).
+fn spread_four(ring: &[Vector], centre: Vector) -> [usize; 4] {
+    let mut picked = [argmax(&ring.iter().map(|p| (*p - centre).length_squared()).collect::<Vec<_>>()); 4];
+    for k in 1..4 {
+        let gap: Vec<f32> = ring
+            .iter()
+            .map(|p| picked[..k].iter().map(|&j| (*p - ring[j]).length_squared()).fold(f32::MAX, f32::min))
+            .collect();
+        picked[k] = argmax(&gap);
+    }
+    picked
+}
+
 /// The convex hull of `points`, reshaped so that no face has more than
-/// [`MAX_FACE_VERTICES`] vertices: on a larger face four vertices spread around it are kept
+/// [`MAX_FACE_VERTICES`] vertices: on a larger face four vertices spread over it are kept
 /// and the others are sunk into the solid by at most 0.5 mm, which turns the face into a
 /// quadrilateral with a narrow bevel around it.
 pub fn resting_hull(points: &[Vector]) -> Option<SharedShape> {
@@ -246,8 +284,9 @@ pub fn resting_hull(points: &[Vector]) -> Option<SharedShape> {
         let centre = ring.iter().copied().sum::<Vector>() / n as f32;
         let size = ring.iter().map(|p| (*p - centre).length()).fold(0.0, f32::max);
         let sink = (0.02 * size).min(1e-3);
+        let kept = spread_four(&ring, centre);
         for (i, r) in ring.iter().enumerate() {
-            if [0, n / 4, n / 2, 3 * n / 4].contains(&i) {
+            if kept.contains(&i) {
                 continue;
             }
             for p in pts.iter_mut().filter(|p| (**p - *r).length_squared() < 1e-12) {
