@@ -168,3 +168,60 @@ fn compound_convex<M, C>(
         });
     }
 }
+
+#[cfg(test)]
+mod test {
+    use rapier3d::parry::query::{DefaultQueryDispatcher, PersistentQueryDispatcher, QueryDispatcher};
+    use rapier3d::prelude::*;
+
+    use super::PieceDispatcher;
+
+    /// A stack of ten 1 cm cubes, the lowest resting on a 1 m slab, all tilted by 10°.
+    fn stack_on_slab() -> (Pose, SharedShape, SharedShape) {
+        let cubes = (0..10)
+            .map(|k| {
+                (
+                    Pose::from_translation(Vector::new(0.0, 0.0, 0.005 + 0.01 * k as f32)),
+                    SharedShape::cuboid(0.005, 0.005, 0.005),
+                )
+            })
+            .collect();
+        let stack = SharedShape::compound(cubes);
+        let slab = SharedShape::cuboid(0.5, 0.5, 0.025);
+        // The slab in the stack's frame: the stack stands tilted on the slab's top face.
+        let tilt = Pose::from_rotation(Rotation::from_axis_angle(Vector::X, 10f32.to_radians()));
+        let slab_in_stack = tilt.inverse() * Pose::from_translation(Vector::new(0.0, 0.0, -0.025 - 0.0005));
+        (slab_in_stack, stack, slab)
+    }
+
+    fn manifolds(
+        d: &dyn PersistentQueryDispatcher<(), ()>,
+        pos12: &Pose,
+        g1: &dyn Shape,
+        g2: &dyn Shape,
+    ) -> Vec<(u32, u32, usize)> {
+        let (mut m, mut ws) = (Vec::new(), None);
+        d.contact_manifolds(pos12, g1, g2, 0.003, &mut m, &mut ws).unwrap();
+        m.iter().map(|m| (m.subshape1, m.subshape2, m.points.len())).collect()
+    }
+
+    #[test]
+    fn a_tilted_compound_gets_manifolds_only_for_pieces_near_the_slab() {
+        let (pos, stack, slab) = stack_on_slab();
+        let ours = PieceDispatcher.chain(DefaultQueryDispatcher);
+        let parry = manifolds(&DefaultQueryDispatcher, &pos, stack.as_ref(), slab.as_ref());
+        let mine = manifolds(&ours, &pos, stack.as_ref(), slab.as_ref());
+        // parry's box test: the slab's box reaches 8.7 cm up the tilted stack.
+        assert!(parry.len() >= 8, "{parry:?}");
+        assert!(mine.len() <= 2, "{mine:?}");
+        // The manifolds that have contacts are the same ones, with the same points.
+        let touching = |v: &[(u32, u32, usize)]| v.iter().filter(|m| m.2 > 0).copied().collect::<Vec<_>>();
+        assert_eq!(touching(&mine), touching(&parry));
+        assert!(!touching(&mine).is_empty());
+        // The flipped pair gives the flipped manifolds.
+        let flipped = manifolds(&ours, &pos.inverse(), slab.as_ref(), stack.as_ref());
+        let flipped_parry = manifolds(&DefaultQueryDispatcher, &pos.inverse(), slab.as_ref(), stack.as_ref());
+        assert_eq!(touching(&flipped), touching(&flipped_parry));
+        assert_eq!(touching(&flipped), touching(&mine).iter().map(|&(a, b, n)| (b, a, n)).collect::<Vec<_>>());
+    }
+}

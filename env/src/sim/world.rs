@@ -297,3 +297,44 @@ pub fn resting_hull(points: &[Vector]) -> Option<SharedShape> {
     }
     if changed { SharedShape::convex_hull(&pts) } else { Some(shape) }
 }
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    /// An 80-gon prism, 4.3 cm in radius and 12 cm tall, with a 2.7 mm bevel at its foot.
+    fn fine_can() -> Vec<Vector> {
+        let ring = |r: f32, z: f32| {
+            (0..80).map(move |j| {
+                let a = std::f32::consts::TAU * j as f32 / 80.0;
+                Vector::new(r * a.cos(), r * a.sin(), z)
+            })
+        };
+        ring(0.0401, 0.0).chain(ring(0.043, 0.0027)).chain(ring(0.043, 0.12)).collect()
+    }
+
+    #[test]
+    fn a_collision_hull_drops_vertices_within_the_tolerance_and_stands_level() {
+        let pts = fine_can();
+        let hull = collision_hull(&pts).unwrap();
+        let poly = hull.as_convex_polyhedron().unwrap();
+        assert!(poly.points().len() < pts.len() / 2, "{} of {} vertices kept", poly.points().len(), pts.len());
+        // resting_hull sinks face vertices by up to 1 mm more; the planes bound both.
+        let planes = face_planes(poly.points()).unwrap();
+        for p in &pts {
+            let off = planes.iter().map(|(n, d)| n.dot(*p) - d).fold(f32::MIN, f32::max);
+            assert!(off <= HULL_TOLERANCE + 1e-3 + 1e-6, "{p:?} is {off} m outside");
+        }
+        // It stands on a level face wide enough to hold it up: the foot's quad spans the base.
+        let base = poly.faces().iter().find(|f| f.normal.z < -0.9999).expect("a level base");
+        let adj = poly.vertices_adj_to_face();
+        let first = base.first_vertex_or_edge as usize;
+        let quad: Vec<Vector> = adj[first..first + base.num_vertices_or_edges as usize]
+            .iter()
+            .map(|&v| poly.points()[v as usize])
+            .collect();
+        let centre = quad.iter().copied().sum::<Vector>() / quad.len() as f32;
+        assert!(centre.truncate().length() < 0.01, "the base quad is off centre: {quad:?}");
+        assert!(quad.iter().all(|p| p.truncate().length() > 0.03), "{quad:?}");
+    }
+}
