@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 
 import numpy as np
@@ -181,7 +182,7 @@ def test_bad_input_raises_value_error_naming_it(small_labels, tmp_path):
 
 @pytest.fixture(scope="module")
 def overfit(small_labels, tmp_path_factory):
-    """A small VGN fitted to the grids of ``small_labels`` (all six per step)."""
+    """A small VGN fitted to the grids of ``small_labels`` (six per step)."""
     out = tmp_path_factory.mktemp("vgn") / "vgn.pt"
     args = TrainArgs(
         [small_labels], os.fspath(out), steps=OVERFIT_STEPS, batch=6, lr=2e-3, pos_weight=50.0, config=SMALL
@@ -231,7 +232,9 @@ def test_predict_observation_gives_grasps_on_the_observed_objects(overfit, tmp_p
     obs = {"segmentation": obs.pop("masks"), **obs}
     out = predict_observation(load(overfit["out"]), obs, max_grasps=10_000)
     points, ids = sensing.fused_cloud({**obs, "masks": obs["segmentation"]})
-    assert set(np.unique(out["object_ids"])) <= set(range(1, 7)) and len(out["scores"]) > 0
+    with open(SCENE) as f:
+        n = len(json.load(f)["objects"])
+    assert set(np.unique(out["object_ids"])) <= set(range(1, n + 1)) and len(out["scores"]) > 0
     for i in np.unique(out["object_ids"]):
         p = points[ids == i]
         centre = 0.5 * (p.min(0) + p.max(0))
