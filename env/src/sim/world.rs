@@ -177,9 +177,8 @@ pub(crate) fn compound_shape(model: &crate::objects::ObjectModel) -> Result<Shar
     Ok(SharedShape::compound(shapes))
 }
 
-/// Farthest a collision hull may lie inside the piece it stands for, m. A gripped 6.6 cm can
-/// becomes an 18-gon prism instead of an 80-gon one; parry's support queries scan every
-/// vertex, and on a 10-object scene the narrow phase was half of a trial's time.
+/// Farthest a collision hull may lie inside the piece it stands for, m: a 6.6 cm can becomes
+/// an 18-gon prism instead of an 80-gon one, and parry's support queries scan every vertex.
 pub const HULL_TOLERANCE: f32 = 5e-4;
 
 /// A piece's collision shape: [`resting_hull`] of the fewest of its hull vertices, greedily
