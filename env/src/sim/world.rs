@@ -1,3 +1,6 @@
+use std::collections::HashMap;
+use std::sync::{LazyLock, Mutex};
+
 use rapier3d::prelude::*;
 
 use rapier3d::parry::query::{DefaultQueryDispatcher, QueryDispatcher};
@@ -183,8 +186,19 @@ pub const HULL_TOLERANCE: f32 = 5e-4;
 
 /// A piece's collision shape: [`resting_hull`] of the fewest of its hull vertices, greedily
 /// chosen, whose hull has every dropped vertex within [`HULL_TOLERANCE`] of it.
+///
+/// Remembered per process by the points' exact bits: the greedy choice costs ~45 ms per object
+/// (14x the plain hull), and one scene's objects are built into a world several times (sampling,
+/// settling, the trial world, each rearranged or cleared env episode).
 pub fn collision_hull(points: &[Vector]) -> Option<SharedShape> {
-    resting_hull(&hull_subset(points, HULL_TOLERANCE)?)
+    static MADE: LazyLock<Mutex<HashMap<Vec<u32>, Option<SharedShape>>>> = LazyLock::new(Default::default);
+    let key: Vec<u32> = points.iter().flat_map(|p| p.to_array().map(f32::to_bits)).collect();
+    if let Some(made) = MADE.lock().expect("hull cache lock").get(&key) {
+        return made.clone();
+    }
+    // Built outside the lock, so that threads building different objects do not wait.
+    let made = hull_subset(points, HULL_TOLERANCE).and_then(|pts| resting_hull(&pts));
+    MADE.lock().expect("hull cache lock").entry(key).or_insert(made).clone()
 }
 
 /// Vertices of the convex hull of `points` that keep every other hull vertex within `tol` of
@@ -198,14 +212,7 @@ fn hull_subset(points: &[Vector], tol: f32) -> Option<Vec<Vector>> {
     if all.len() <= SEED {
         return Some(all.to_vec());
     }
-    // Farthest-point seeds from the first vertex.
-    let mut keep = vec![0usize];
-    let mut gap: Vec<f32> = all.iter().map(|p| (*p - all[0]).length_squared()).collect();
-    while keep.len() < SEED {
-        let next = argmax(&gap);
-        keep.push(next);
-        gap.iter_mut().zip(all).for_each(|(g, p)| *g = g.min((*p - all[next]).length_squared()));
-    }
+    let mut keep = farthest_points(all, 0, SEED);
     loop {
         let subset: Vec<Vector> = keep.iter().map(|&i| all[i]).collect();
         let Some(planes) = face_planes(&subset) else {
@@ -248,18 +255,15 @@ fn argmax(v: &[f32]) -> usize {
     v.iter().enumerate().fold(0, |best, (i, x)| if *x > v[best] { i } else { best })
 }
 
-/// Indices of four vertices of `ring` spread over it: the one farthest from `centre`, then
-/// each time the one farthest from those already picked. Picking by position, not by place in
-/// the ring, keeps the quad wide on faces whose vertices bunch up (a simplified hull's base:
-/// ring places 0, n/4, n/2, 3n/4 once left a can standing on a sliver, tilted 3.6°).
-fn spread_four(ring: &[Vector], centre: Vector) -> [usize; 4] {
-    let mut picked = [argmax(&ring.iter().map(|p| (*p - centre).length_squared()).collect::<Vec<_>>()); 4];
-    for k in 1..4 {
-        let gap: Vec<f32> = ring
-            .iter()
-            .map(|p| picked[..k].iter().map(|&j| (*p - ring[j]).length_squared()).fold(f32::MAX, f32::min))
-            .collect();
-        picked[k] = argmax(&gap);
+/// Indices of `k` of `points` spread over them: `first`, then each time the point farthest
+/// from those already picked (the first on ties).
+fn farthest_points(points: &[Vector], first: usize, k: usize) -> Vec<usize> {
+    let mut picked = vec![first];
+    let mut gap: Vec<f32> = points.iter().map(|p| (*p - points[first]).length_squared()).collect();
+    while picked.len() < k {
+        let next = argmax(&gap);
+        picked.push(next);
+        gap.iter_mut().zip(points).for_each(|(g, p)| *g = g.min((*p - points[next]).length_squared()));
     }
     picked
 }
@@ -283,7 +287,11 @@ pub fn resting_hull(points: &[Vector]) -> Option<SharedShape> {
         let centre = ring.iter().copied().sum::<Vector>() / n as f32;
         let size = ring.iter().map(|p| (*p - centre).length()).fold(0.0, f32::max);
         let sink = (0.02 * size).min(1e-3);
-        let kept = spread_four(&ring, centre);
+        // Picked by position, not by place in the ring, so the quad stays wide on faces whose
+        // vertices bunch up (places 0, n/4, n/2, 3n/4 of a simplified hull's base once left a
+        // can standing on a sliver, tilted 3.6°).
+        let far = argmax(&ring.iter().map(|p| (*p - centre).length_squared()).collect::<Vec<_>>());
+        let kept = farthest_points(&ring, far, 4);
         for (i, r) in ring.iter().enumerate() {
             if kept.contains(&i) {
                 continue;
