@@ -8,6 +8,7 @@
 //! the pieces that can touch it; the manifolds themselves are parry's.
 
 use rapier3d::parry::bounding_volume::BoundingVolume;
+use rapier3d::parry::partitioning::BvhNode;
 use rapier3d::parry::query::{
     ClosestPoints, Contact, ContactManifold, ContactManifoldsWorkspace, DefaultQueryDispatcher, NonlinearRigidMotion,
     PersistentQueryDispatcher, QueryDispatcher, ShapeCastHit, ShapeCastOptions, Unsupported,
@@ -122,7 +123,12 @@ fn compound_convex<M, C>(
     let near = convex.compute_aabb(pos_cc).loosened(prediction);
     let own = convex.compute_local_aabb().loosened(prediction);
     let mut old = std::mem::take(manifolds);
-    for leaf in compound.bvh().intersect_aabb(&near) {
+    // A tree node's box carried into the convex frame holds the boxes of all the pieces below
+    // it there, so the test in both frames prunes whole subtrees: a bowl's rim and walls, far
+    // above the table in the table's frame, though the table's box covers the whole bowl in
+    // the bowl's.
+    let in_both = |n: &BvhNode| n.aabb().intersects(&near) && n.aabb().transform_by(&to_convex).intersects(&own);
+    for leaf in compound.bvh().leaves(in_both) {
         compound.map_part_at(leaf, &mut |part_pose, part, constraints| {
             let part_in_convex = part_pose.map_or(to_convex, |p| to_convex * *p);
             if !part.compute_aabb(&part_in_convex).intersects(&own) {
