@@ -88,10 +88,10 @@ pub struct GraspConfig {
     /// it with the object's.
     pub gripper_friction: Real,
     /// In a scene at rest, start the approach's physics at its last step before the gripper
-    /// first comes within the contact prediction distance
-    /// (`WorldParams::contact_prediction_distance`) of a shape, or at the grasp pose when it
-    /// never does (default true): before that the physics only carries the gripper through
-    /// empty space. False simulates every approach step.
+    /// comes within three steps' travel of a shape (at most the contact prediction distance,
+    /// `WorldParams::contact_prediction_distance`), or at the grasp pose when it never does
+    /// (default true): before that the physics only carries the gripper through empty space.
+    /// False simulates every approach step.
     pub skip_free_approach: bool,
     /// The planner and its noise.
     pub planner: PlannerParams,

@@ -33,6 +33,12 @@ const LET_GO_CHECK: usize = 12;
 const STALL_SPEED: Real = 0.002;
 /// Steps the fingers must stand still to end the squeeze early (50 ms at 240 Hz).
 const STALL_STEPS: usize = 12;
+/// Approach steps simulated before the gripper can first touch anything, at the most: its
+/// travel in this many steps is the gap at which a trial's physics starts (1.25 mm at VGN's
+/// 0.1 m/s and 240 Hz). Starting at rapier's 3 mm prediction distance instead simulated 5%
+/// more steps (253.8 against 240.9 a trial) for the same labels: 96.5% of 200 stayed, where
+/// re-seeding keeps 88-90.5%.
+const APPROACH_LEAD: Real = 3.0;
 /// Longest wait for the scene's objects to fall asleep before the snapshot, s.
 const SLEEP_WAIT: Real = 4.0;
 /// Gap, m, at or below which a pair of colliders touches. rapier reports every contact within
@@ -298,13 +304,14 @@ impl GraspWorld {
         let steps = |t: Real| ((t / dt).round() as usize).max(1);
 
         // Approach: contact with the table aborts (VGN); touching objects is left to the physics.
-        // In a settled scene the physics would only carry the gripper through empty space until
-        // it first comes within rapier's prediction distance of a shape (before that there is
-        // no contact at all), so the trial starts at the last approach step before that point,
-        // or at the grasp pose when the whole approach is free.
+        // In a settled scene nothing pushes the gripper until a gap to it closes within a step
+        // (a speculative contact only stops what would otherwise cross it), so the physics
+        // would only carry the gripper through empty space: the trial starts at the last
+        // approach step before it comes within APPROACH_LEAD steps' travel of a shape, or at
+        // the grasp pose when the whole approach is free.
         let approach = executed.rotation * Vector3::z() * cfg.pregrasp_distance;
         let pregrasp_executed = back(&executed, cfg.pregrasp_distance);
-        let margin = cfg.world.contact_prediction_distance as Real;
+        let margin = (APPROACH_LEAD * cfg.approach_speed * dt).min(cfg.world.contact_prediction_distance as Real);
         let free = if cfg.skip_free_approach && self.settled {
             open_shape.free_fraction(&self.collision, &pregrasp_executed, &approach, margin)
         } else {
