@@ -21,7 +21,7 @@ demo: setup
 
 test: setup
 	cargo test --workspace --release -q
-	$(VENV)/bin/pytest -q tests
+	$(VENV)/bin/pytest -q --durations=15 tests
 
 setup: $(VENV)/.extension
 
@@ -34,7 +34,7 @@ $(VENV)/.requirements: requirements.txt | $(PY)
 	touch $@
 
 $(VENV)/.extension: $(VENV)/.requirements $(RUST_SRC)
-	cd bindings && VIRTUAL_ENV=$(abspath $(VENV)) $(abspath $(VENV))/bin/maturin develop --release -q
+	cd bindings && VIRTUAL_ENV=$(abspath $(VENV)) $(abspath $(VENV))/bin/maturin develop --profile wheel -q
 	touch $@
 
 lint: setup
