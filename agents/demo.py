@@ -24,7 +24,8 @@ from agents.report import markdown_table, pm, write_atomic
 
 @dataclass
 class DemoArgs:
-    """The demo's settings; the defaults finish in about ten minutes on two cores."""
+    """The demo's settings; the defaults finish in about ten minutes on two cores (568 s on the
+    shipped test_0000, with CGN and VGN training side by side for 425 s of it)."""
 
     scenes: str
     out: str
