@@ -7,18 +7,15 @@ with a table and pictures (the scene above its replica, and each network's grasp
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
 from agents import evaluate as ev
 from agents import pipeline
-from agents.progress import lines_only
 from agents.report import markdown_table, pm, write_atomic
 
 
@@ -69,18 +66,11 @@ def run(args: DemoArgs) -> dict:
     t = time.perf_counter()
     steps = {"cgn": args.cgn_steps, "vgn": args.vgn_steps}
     _say(f"[3/5] train CGN ({steps['cgn']} steps) and VGN ({steps['vgn']} steps) on the replica's labels, side by side")
-    # One process per network, each on one core: the trainers run single-threaded (so that a
-    # seed gives the same checkpoint bytes), and one after the other they left a core idle for
-    # most of the demo. spawn, not fork: the parent holds torch's and rayon's thread pools.
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=len(steps), mp_context=context, initializer=lines_only) as pool:
-        jobs = {net: pool.submit(_train, work.root, net, label_file, n, args.seed) for net, n in steps.items()}
-        checkpoints, alone = {}, {}
-        for net, job in jobs.items():
-            checkpoints[net], alone[net] = job.result()
-    times["train CGN and VGN (" + ", ".join(f"{n.upper()} {s:.0f} s" for n, s in alone.items()) + ")"] = (
-        time.perf_counter() - t
-    )
+    jobs = [(net, [label_file], {"steps": n, "seed": args.seed}) for net, n in steps.items()]
+    trained = dict(zip(steps, pipeline.train_side_by_side(work, jobs), strict=True))
+    checkpoints = {net: ck for net, (ck, _) in trained.items()}
+    alone = ", ".join(f"{net.upper()} {s:.0f} s" for net, (_, s) in trained.items())
+    times[f"train CGN and VGN ({alone})"] = time.perf_counter() - t
 
     t = time.perf_counter()
     _say("[4/5] evaluate in the original scene and in rearranged ones")
@@ -115,14 +105,6 @@ def run(args: DemoArgs) -> dict:
         table.append({"policy": name, "variant": variant, "success": s["success"], **s})
     write_atomic(os.path.join(args.out, "report.md"), _report(args, rep, label_file, table, times))
     return {"table": table, "times": times}
-
-
-def _train(root: str, network: str, label_file: str, steps: int, seed: int) -> tuple[str, float]:
-    """A checkpoint of ``network`` trained on ``label_file`` in the work folder ``root``, and the
-    seconds it took (run in a worker process)."""
-    t = time.perf_counter()
-    checkpoint = pipeline.train(pipeline.Work(root), network, [label_file], steps=steps, seed=seed)
-    return checkpoint, time.perf_counter() - t
 
 
 def _draw(scene: str, out: str, predictions: dict, rows: list[dict]) -> None:

@@ -12,8 +12,13 @@ import functools
 import hashlib
 import importlib
 import json
+import multiprocessing
 import os
+import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
+
+from agents.progress import lines_only
 
 #: Replica methods: ``gt`` labels the original scene itself (the paper's ground-truth baseline).
 METHODS = ("gt", "convonet", "retrieval", "hull")
@@ -154,6 +159,30 @@ def train(work: Work, network: str, label_files: list[str], **train_args) -> str
     if not os.path.exists(out):
         trainer.train(trainer.TrainArgs(labels=list(label_files), out=out, **train_args))
     return out
+
+
+def train_side_by_side(work: Work, jobs: list[tuple[str, list[str], dict]]) -> list[tuple[str, float]]:
+    """The checkpoints of several ``(network, label_files, train_args)`` trainings, each with the
+    seconds it took, as many at once as there are cores.
+
+    Each runs in its own process, single-threaded as :func:`train` always runs (so a seed gives
+    the same checkpoint bytes, side by side or not): one after the other they leave all but one
+    core idle. Checkpoints already in the work directory cost nothing.
+    """
+    workers = min(len(jobs), os.cpu_count() or 1)
+    if workers <= 1:
+        return [_timed_train(work.root, *job) for job in jobs]
+    # spawn, not fork: the parent may hold torch's and rayon's thread pools.
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=lines_only) as pool:
+        futures = [pool.submit(_timed_train, work.root, *job) for job in jobs]
+        return [f.result() for f in futures]
+
+
+def _timed_train(root: str, network: str, label_files: list[str], train_args: dict) -> tuple[str, float]:
+    t = time.perf_counter()
+    checkpoint = train(Work(root), network, list(label_files), **train_args)
+    return checkpoint, time.perf_counter() - t
 
 
 #: Which networks' grasps go through the planner's collision filter (`r2s2r.sim.cloud_collisions`

@@ -29,10 +29,14 @@ PAPER = {
 def run(ctx: Context) -> list[dict]:
     rows = []
     for sid in ctx.scene_ids[: ctx.size.scenes]:
+        labs = {}
         for method in METHODS:
             ctx.say(f"{sid}: {method} replica, labels")
             rep = pipeline.replica(ctx.work, ctx.scene(sid), method, seed=ctx.seed)
-            lab = pipeline.labels(ctx.work, rep, ctx.label_settings())
+            labs[method] = pipeline.labels(ctx.work, rep, ctx.label_settings())
+        ctx.say(f"{sid}: train cgn and vgn on each method's labels, side by side")
+        ctx.train_all([(net, [lab], {}) for lab in labs.values() for net in ("cgn", "vgn")])
+        for method, lab in labs.items():
             for net in ("cgn", "vgn"):
                 ctx.say(f"{sid}: {method} -> train {net}, evaluate")
                 rows += [{"method": method, "network": net, **r} for r in train_and_evaluate(ctx, net, [lab], [sid])]

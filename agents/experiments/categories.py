@@ -15,11 +15,14 @@ PAPER = {"bottle": "0.22 (0.2)", "can": "0.31 (0.2)", "bowl": "0.42 (0.3)", "mug
 
 
 def run(ctx: Context) -> list[dict]:
-    rows = []
+    rows, labs = [], {}
     for sid in ctx.scene_ids[: ctx.size.scenes]:
-        ctx.say(f"{sid}: convonet replica, labels, train vgn, evaluate")
+        ctx.say(f"{sid}: convonet replica, labels")
         rep = pipeline.replica(ctx.work, ctx.scene(sid), "convonet", seed=ctx.seed)
-        lab = pipeline.labels(ctx.work, rep, ctx.label_settings())
+        labs[sid] = pipeline.labels(ctx.work, rep, ctx.label_settings())
+    ctx.say("train vgn on each scene's labels, side by side, evaluate")
+    ctx.train_all([("vgn", [lab], {}) for lab in labs.values()])
+    for sid, lab in labs.items():
         rows += train_and_evaluate(ctx, "vgn", [lab], [sid])
 
     def table(agg):

@@ -84,6 +84,12 @@ class Context:
             progress=False,
         )
 
+    def train_all(self, jobs: list[tuple[str, list[str], dict]]) -> None:
+        """Trains every ``(network, label_files, train_args)`` at this size side by side, so
+        that :func:`train_and_evaluate` then finds each checkpoint in the stage cache."""
+        sized = [(n, files, {"steps": self.steps(n), "seed": self.seed, **a}) for n, files, a in jobs]
+        pipeline.train_side_by_side(self.work, sized)
+
     def say(self, msg: str) -> None:
         """A progress line on stderr, with the elapsed time."""
         print(f"[{self.name} {time.perf_counter() - self.started:6.0f} s] {msg}", file=sys.stderr, flush=True)

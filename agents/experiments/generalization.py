@@ -36,11 +36,13 @@ def run(ctx: Context) -> list[dict]:
 
     rows = []
     for sid in tests:
+        others = [s for s in ctx.scene_ids if s != sid]
+        ctx.say(f"{sid}: train cgn on its own replica and on {sizes} other replicas, side by side")
+        ctx.train_all([("cgn", [label_of(sid)], {})] + [("cgn", [label_of(s) for s in others[:n]], {}) for n in sizes])
         for variant in ("original", "rearranged"):
             ctx.say(f"{sid}: train cgn on its own replica, evaluate {variant}")
             got = train_and_evaluate(ctx, "cgn", [label_of(sid)], [sid], variant=variant)
             rows += [{"training": "test" if variant == "original" else "rearrange", **r} for r in got]
-        others = [s for s in ctx.scene_ids if s != sid]
         for n in sizes:
             ctx.say(f"{sid}: train cgn on {n} other replicas, evaluate")
             got = train_and_evaluate(ctx, "cgn", [label_of(s) for s in others[:n]], [sid])

@@ -19,9 +19,13 @@ def run(ctx: Context) -> list[dict]:
     rows = []
     for sid in ctx.scene_ids[: ctx.size.scenes]:
         rep = pipeline.replica(ctx.work, ctx.scene(sid), "convonet", seed=ctx.seed)
+        labs = {}
         for gripper in ("panda", "xarm"):
-            ctx.say(f"{sid}: labels with {gripper}, train cgn, evaluate with xarm")
-            lab = pipeline.labels(ctx.work, rep, ctx.label_settings(gripper=gripper))
+            ctx.say(f"{sid}: labels with {gripper}")
+            labs[gripper] = pipeline.labels(ctx.work, rep, ctx.label_settings(gripper=gripper))
+        ctx.say(f"{sid}: train cgn on each, side by side, evaluate with xarm")
+        ctx.train_all([("cgn", [lab], {}) for lab in labs.values()])
+        for gripper, lab in labs.items():
             rows += [{"labels": gripper, **r} for r in train_and_evaluate(ctx, "cgn", [lab], [sid], gripper="xarm")]
 
     def table(agg):

@@ -18,9 +18,13 @@ def run(ctx: Context) -> list[dict]:
     modes = {"mean": ctx.size.trials, "one": 1}
     for sid in ctx.scene_ids[: ctx.size.scenes]:
         rep = pipeline.replica(ctx.work, ctx.scene(sid), "convonet", seed=ctx.seed)
+        labs = {}
         for mode, k in modes.items():
-            ctx.say(f"{sid}: labels with {k} trial(s), train cgn, evaluate")
-            lab = pipeline.labels(ctx.work, rep, ctx.label_settings(trials=k))
+            ctx.say(f"{sid}: labels with {k} trial(s)")
+            labs[mode] = pipeline.labels(ctx.work, rep, ctx.label_settings(trials=k))
+        ctx.say(f"{sid}: train cgn on each, side by side, evaluate")
+        ctx.train_all([("cgn", [lab], {}) for lab in labs.values()])
+        for mode, lab in labs.items():
             rows += [{"labels": mode, **r} for r in train_and_evaluate(ctx, "cgn", [lab], [sid])]
 
     def table(agg):

@@ -18,6 +18,7 @@ def run(ctx: Context) -> list[dict]:
     rows = []
     for sid in ctx.scene_ids[: ctx.size.scenes]:
         lab = pipeline.labels(ctx.work, ctx.scene(sid), ctx.label_settings())
+        ctx.train_all([("vgn", [lab], {"negatives": neg}) for neg in (True, False)])
         for neg in (True, False):
             ctx.say(f"{sid}: train vgn negatives={neg}, evaluate")
             rows += [{"negatives": neg, **r} for r in train_and_evaluate(ctx, "vgn", [lab], [sid], negatives=neg)]
