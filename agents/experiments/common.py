@@ -84,11 +84,15 @@ class Context:
             progress=False,
         )
 
+    def train_args(self, network: str, steps: int | None = None, **extra) -> dict:
+        """``pipeline.train``'s settings for ``network`` at this size: one place, so that
+        :meth:`train_all` and :func:`train_and_evaluate` name the same cached checkpoint."""
+        return {"steps": steps or self.steps(network), "seed": self.seed, **extra}
+
     def train_all(self, jobs: list[tuple[str, list[str], dict]]) -> None:
-        """Trains every ``(network, label_files, train_args)`` at this size side by side, so
-        that :func:`train_and_evaluate` then finds each checkpoint in the stage cache."""
-        sized = [(n, files, {"steps": self.steps(n), "seed": self.seed, **a}) for n, files, a in jobs]
-        pipeline.train_side_by_side(self.work, sized)
+        """Trains every ``(network, label_files, extra train_args)`` at this size side by side,
+        so that :func:`train_and_evaluate` then finds each checkpoint in the stage cache."""
+        pipeline.train_side_by_side(self.work, [(n, files, self.train_args(n, **a)) for n, files, a in jobs])
 
     def say(self, msg: str) -> None:
         """A progress line on stderr, with the elapsed time."""
@@ -119,7 +123,7 @@ def train_and_evaluate(
     **train_args,
 ) -> list[dict]:
     """Trains ``network`` on ``label_files`` and scores it in ``scene_ids``; evaluation rows."""
-    ck = pipeline.train(ctx.work, network, label_files, steps=steps or ctx.steps(network), seed=ctx.seed, **train_args)
+    ck = pipeline.train(ctx.work, network, label_files, **ctx.train_args(network, steps, **train_args))
     policy = pipeline.policy(network, ck)
     return ev.evaluate(policy, ctx.eval_args(scene_ids, variant, gripper, network))
 
