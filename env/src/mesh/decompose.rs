@@ -48,13 +48,23 @@ pub fn convex_decompose(mesh: &TriMesh, params: &DecompositionParams) -> Vec<Tri
     let vhacd = VHACD::decompose(&vhacd_params, &points, &mesh.triangles, true);
     // parry's f32 quickhull sometimes folds a face inward on the nearly coplanar points of an
     // exact hull; the voxel hull of the same piece (one voxel looser) is the fallback.
-    let exact = vhacd.compute_exact_convex_hulls(&points, &mesh.triangles);
-    let voxel = vhacd.compute_convex_hulls(vhacd_params.convex_hull_downsampling);
+    let exact: Vec<Option<TriMesh>> = vhacd
+        .compute_exact_convex_hulls(&points, &mesh.triangles)
+        .into_iter()
+        .map(|(v, t)| outward_hull(v, t).filter(is_convex))
+        .collect();
+    // The voxel hulls are only a fallback: build them just when some exact hull failed.
+    let voxel = if exact.iter().any(Option::is_none) {
+        vhacd.compute_convex_hulls(vhacd_params.convex_hull_downsampling)
+    } else {
+        Vec::new()
+    };
+    let mut voxel = voxel.into_iter().map(Some).chain(std::iter::repeat_with(|| None));
     let mut hulls: Vec<TriMesh> = exact
         .into_iter()
-        .zip(voxel)
-        .filter_map(|((v, t), (vv, vt))| {
-            outward_hull(v, t).filter(is_convex).or_else(|| outward_hull(vv, vt).filter(is_convex))
+        .filter_map(|h| {
+            let fallback = voxel.next().flatten();
+            h.or_else(|| fallback.and_then(|(v, t)| outward_hull(v, t).filter(is_convex)))
         })
         .collect();
     if hulls.is_empty() {

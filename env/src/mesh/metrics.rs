@@ -1,5 +1,3 @@
-use std::collections::HashMap;
-
 use super::TriMesh;
 use crate::math::{Point3, Real, Vector3};
 
@@ -25,62 +23,53 @@ pub struct MeshTopology {
 impl MeshTopology {
     /// Computes the report for `mesh`.
     pub fn of(mesh: &TriMesh) -> Self {
-        let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(mesh.triangles.len() * 3);
+        // Sorted edge lists and an index union-find: hashing every edge cost more than the
+        // rest of a reconstruction's mesh work together.
+        let mut directed: Vec<(u32, u32)> = Vec::with_capacity(mesh.triangles.len() * 3);
         let mut degenerate = 0;
         for t in &mesh.triangles {
             if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
                 degenerate += 1;
                 continue;
             }
-            for k in 0..3 {
-                *directed.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
-            }
+            directed.extend((0..3).map(|k| (t[k], t[(k + 1) % 3])));
         }
-        let mut undirected: HashMap<(u32, u32), u32> = HashMap::with_capacity(directed.len());
-        let mut misoriented = 0;
-        for (&(a, b), &n) in &directed {
-            if n > 1 {
-                misoriented += 1;
+        directed.sort_unstable();
+        let misoriented = runs(&directed).filter(|&(_, n)| n > 1).count();
+        let mut undirected: Vec<(u32, u32)> = directed.iter().map(|&(a, b)| (a.min(b), a.max(b))).collect();
+        undirected.sort_unstable();
+        let (mut edges, mut boundary, mut non_manifold) = (0usize, 0, 0);
+        let n = undirected.iter().map(|&(_, b)| b as usize + 1).max().unwrap_or(0);
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        let mut used = vec![false; n];
+        fn find(p: &mut [u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                p[x as usize] = p[p[x as usize] as usize];
+                x = p[x as usize];
             }
-            *undirected.entry((a.min(b), a.max(b))).or_default() += n;
+            x
         }
-        let boundary = undirected.values().filter(|&&n| n == 1).count();
-        let non_manifold = undirected.values().filter(|&&n| n > 2).count();
-
-        // Components by union-find over edges.
-        let mut parent: HashMap<u32, u32> = HashMap::new();
-        fn find(p: &mut HashMap<u32, u32>, x: u32) -> u32 {
-            let mut r = x;
-            while let Some(&q) = p.get(&r) {
-                if q == r {
-                    break;
-                }
-                r = q;
-            }
-            p.insert(x, r);
-            r
-        }
-        for &(a, b) in undirected.keys() {
-            parent.entry(a).or_insert(a);
-            parent.entry(b).or_insert(b);
+        for (&(a, b), count) in runs(&undirected) {
+            edges += 1;
+            boundary += usize::from(count == 1);
+            non_manifold += usize::from(count > 2);
+            used[a as usize] = true;
+            used[b as usize] = true;
             let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
             if ra != rb {
-                parent.insert(rb, ra);
+                parent[rb as usize] = ra;
             }
         }
-        let verts: Vec<u32> = parent.keys().copied().collect();
-        let mut roots = std::collections::HashSet::new();
-        for v in verts {
-            roots.insert(find(&mut parent, v));
-        }
+        let vertices = used.iter().filter(|&&u| u).count();
+        let components = (0..n as u32).filter(|&v| used[v as usize] && find(&mut parent, v) == v).count();
         let faces = (mesh.triangles.len() - degenerate) as i64;
         MeshTopology {
             boundary_edges: boundary,
             non_manifold_edges: non_manifold,
             misoriented_edges: misoriented,
             degenerate_triangles: degenerate,
-            components: roots.len(),
-            euler_characteristic: parent.len() as i64 - undirected.len() as i64 + faces,
+            components,
+            euler_characteristic: vertices as i64 - edges as i64 + faces,
             outward: mesh.volume() > 0.0,
         }
     }
@@ -93,6 +82,11 @@ impl MeshTopology {
             && self.degenerate_triangles == 0
             && self.outward
     }
+}
+
+/// Each distinct item of the sorted `items` with how many times it occurs.
+fn runs<T: PartialEq>(items: &[T]) -> impl Iterator<Item = (&T, usize)> {
+    items.chunk_by(|a, b| a == b).map(|run| (&run[0], run.len()))
 }
 
 /// How a reconstruction is scored against the ground truth (ConvONet's `eval.py` protocol).
@@ -213,5 +207,40 @@ mod shape_test {
         // IoU = 0.5 / (1 + 0.05).
         assert!((off.iou - 0.5 / 1.05).abs() < 0.02, "{off:?}");
         assert!(off.chamfer_l1 > 0.1 && off.fscore < 0.7, "{off:?}");
+    }
+}
+
+#[cfg(test)]
+mod topology_test {
+    use super::*;
+    use crate::math::Isometry3;
+
+    #[test]
+    fn holes_flips_and_pieces_are_counted() {
+        let mut two = TriMesh::cuboid(Vector3::new(1.0, 1.0, 1.0));
+        two.append(&two.transformed(&Isometry3::translation(5.0, 0.0, 0.0)));
+        let t = two.topology();
+        assert!(t.is_watertight(), "{t:?}");
+        assert_eq!((t.components, t.euler_characteristic), (2, 4));
+
+        let mut holed = two.clone();
+        holed.triangles.pop();
+        let t = holed.topology();
+        assert_eq!((t.boundary_edges, t.components, t.euler_characteristic), (3, 2, 3));
+
+        let mut flipped = two.clone();
+        flipped.triangles[0].swap(1, 2);
+        let t = flipped.topology();
+        // The flipped face runs all three of its edges the same way as its neighbours.
+        assert_eq!((t.misoriented_edges, t.boundary_edges, t.non_manifold_edges), (3, 0, 0));
+        assert!(!t.is_watertight());
+
+        let mut fin = two;
+        let [a, b, _] = fin.triangles[0];
+        fin.vertices.push(Point3::new(0.0, 0.0, 9.0));
+        let apex = fin.vertices.len() as u32 - 1;
+        fin.triangles.extend([[a, b, apex], [a, a, b]]);
+        let t = fin.topology();
+        assert_eq!((t.non_manifold_edges, t.degenerate_triangles), (1, 1));
     }
 }

@@ -1,6 +1,6 @@
 //! A closed, manifold isosurface of an occupancy lattice (marching tetrahedra).
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 use super::{OccupancyGrid, ReconstructError};
 use crate::math::{Point3, Real};
@@ -31,7 +31,8 @@ pub fn extract_isosurface(grid: &OccupancyGrid) -> Result<TriMesh, ReconstructEr
     };
     let mut vertices: Vec<Point3> = Vec::new();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
-    let mut edge_vertex: HashMap<(u32, u32), u32> = HashMap::new();
+    // Keyed by the edge's two lattice ids in one word; SipHash here cost as much as the marching.
+    let mut edge_vertex: FxHashMap<u64, u32> = FxHashMap::default();
     let lattice = |p: u32| -> [Real; 3] {
         let p = p as usize;
         [(p / (m * m)) as Real - 1.0, ((p / m) % m) as Real - 1.0, (p % m) as Real - 1.0]
@@ -71,7 +72,7 @@ fn march_tet(
     grid: &OccupancyGrid,
     vertices: &mut Vec<Point3>,
     triangles: &mut Vec<[u32; 3]>,
-    edge_vertex: &mut HashMap<(u32, u32), u32>,
+    edge_vertex: &mut FxHashMap<u64, u32>,
 ) {
     let (ins, outs): (Vec<usize>, Vec<usize>) = (0..4).partition(|&c| corners[c].1 >= thr);
     if ins.is_empty() || outs.is_empty() {
@@ -95,7 +96,7 @@ fn march_tet(
         .map(|&(a, b)| {
             let (ia, va) = corners[a];
             let (ib, vb) = corners[b];
-            let key = (ia.min(ib), ia.max(ib));
+            let key = (u64::from(ia.min(ib)) << 32) | u64::from(ia.max(ib));
             *edge_vertex.entry(key).or_insert_with(|| {
                 let t = ((thr - va) / (vb - va)).clamp(0.0, 1.0) as Real;
                 let (pa, pb) = (lattice(ia), lattice(ib));
