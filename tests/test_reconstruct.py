@@ -102,3 +102,48 @@ def test_shipped_convonet_beats_the_hull_on_test_objects(scene_dir, tmp_path):
     rows = {(r["method"], r["category"]): r for r in csv.DictReader(open(out / "reconstruction.csv"))}
     assert float(rows[("convonet", "all")]["iou"]) > float(rows[("hull", "all")]["iou"])
     assert (out / "reconstruction.md").exists() and list(out.glob("*_convonet.png"))
+
+
+def test_convonet_training_learns_and_repeats_itself(tmp_path):
+    """A few steps on two train scenes, two observations each: validation IoU rises, and the
+    same seed writes the same weights."""
+    import torch
+
+    from agents.convonet.model import ConvONetConfig
+    from agents.convonet.train import TrainArgs, train
+
+    r2s2r("scenes", "generate", "--split", "train", "--count", "2", "--seed", "3", "--out", os.fspath(tmp_path / "s"))
+    small = ConvONetConfig(hidden=16, c_dim=16, plane_resolution=16, unet_depth=2, unet_filters=8, input_points=500)
+
+    def run(name: str) -> dict:
+        return train(
+            TrainArgs(
+                scenes=os.fspath(tmp_path / "s"), out=os.fspath(tmp_path / name), cache_dir=os.fspath(tmp_path / "c"),
+                steps=60, batch=4, query_points=512, val_every=20, observations=2, config=small,
+            )
+        )  # fmt: skip
+
+    a = run("a.pt")
+    assert a["samples"] % 2 == 0 and a["samples"] >= 8
+    h = a["history"]
+    assert [x["step"] for x in h] == [20, 40, 60]
+    assert max(x["val_iou"] for x in h[1:]) > h[0]["val_iou"], h
+    b = run("b.pt")
+    sa = torch.load(tmp_path / "a.pt", weights_only=True)
+    sb = torch.load(tmp_path / "b.pt", weights_only=True)
+    assert sa["train"]["observations"] == 2 and sa["config"] == small.to_dict()
+    assert all(torch.equal(sa["state_dict"][k], sb["state_dict"][k]) for k in sa["state_dict"])
+    assert b["val_iou"] == a["val_iou"]
+
+
+def test_box_symmetries_keep_the_normalization_box():
+    from agents.convonet.train import box_symmetries
+
+    m = box_symmetries(np.random.default_rng(0), 64)
+    corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)], dtype=np.float32)
+    for t in m:
+        assert np.allclose(t @ t.T, np.eye(3)) and t[2, 2] == 1.0
+        moved = corners @ t
+        assert {tuple(c) for c in np.round(moved, 6)} == {tuple(c) for c in corners}
+    # All eight symmetries of the square that keep z appear.
+    assert len({tuple(np.round(t, 6).ravel()) for t in m}) == 8

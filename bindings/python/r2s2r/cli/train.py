@@ -21,10 +21,22 @@ def add_parser(sub) -> None:
     c.add_argument(
         "--scenes", default=None, help="train scenes (default: generate --count train scenes into the cache)"
     )
-    c.add_argument("--count", type=int, default=40, help="train scenes to generate without --scenes (default 40)")
-    c.add_argument("--steps", type=int, default=1000, help="optimizer steps (default 1000)")
+    c.add_argument(
+        "--count", type=int, default=80, help="train scenes to generate without --scenes (default 80, as the paper)"
+    )
+    c.add_argument(
+        "--steps", type=int, default=8000, help="optimizer steps (default 8000: 80 min on one core of this host)"
+    )
     c.add_argument("--batch", type=int, default=8, help="objects per batch (default 8)")
-    c.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (default 1e-3)")
+    c.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate, decayed by a cosine (default 1e-3)")
+    c.add_argument(
+        "--observations", type=int, default=3, help="independent noisy observations of each train scene (default 3)"
+    )
+    c.add_argument("--no-augment", action="store_true", help="no random quarter turns and mirrors about the z axis")
+    c.add_argument("--plane-resolution", type=int, default=32, help="feature plane cells per side (default 32)")
+    c.add_argument("--unet-depth", type=int, default=3, help="UNet levels (default 3)")
+    c.add_argument("--unet-filters", type=int, default=16, help="UNet filters at the first level (default 16)")
+    c.add_argument("--val-every", type=int, default=500, help="steps between validations (default 500)")
     c.add_argument(
         "--threads", type=int, default=1, help="torch threads (default 1: on shared cores, 2 threads ran 10x slower)"
     )
@@ -63,6 +75,7 @@ def run_convonet(args) -> int:
     from r2s2r import reconstruct, scenes
 
     reconstruct._agents()
+    from agents.convonet.model import ConvONetConfig
     from agents.convonet.train import TrainArgs, train
 
     cache = args.cache or os.path.join(os.path.expanduser("~"), ".cache", "r2s2r", "convonet")
@@ -82,6 +95,12 @@ def run_convonet(args) -> int:
             noise=args.noise,
             seed=args.seed,
             threads=args.threads,
+            observations=args.observations,
+            augment=not args.no_augment,
+            val_every=args.val_every,
+            config=ConvONetConfig(
+                plane_resolution=args.plane_resolution, unet_depth=args.unet_depth, unet_filters=args.unet_filters
+            ),
         )
     )
     print(json.dumps(r))
