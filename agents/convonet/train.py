@@ -49,19 +49,20 @@ class TrainArgs:
 
 def load_samples(args: TrainArgs) -> dict:
     """The occupancy samples of ``args.scenes``, ``args.observations`` noise draws stacked (draw-major)."""
-    draws = [load_observation(args, args.seed + k) for k in range(args.observations)]
-    return {key: np.concatenate([d[key] for d in draws]) for key in draws[0]}
-
-
-def load_observation(args: TrainArgs, seed: int) -> dict:
-    """The occupancy samples of one noise draw of ``args.scenes``, from the cache when the scenes have not changed."""
-    from r2s2r import reconstruct
-
-    h = hashlib.sha256()
+    scenes = hashlib.sha256()
     for name in sorted(os.listdir(args.scenes)):
         if name.endswith(".json"):
             with open(os.path.join(args.scenes, name), "rb") as f:
-                h.update(f.read())
+                scenes.update(f.read())
+    draws = [load_observation(args, scenes.copy(), args.seed + k) for k in range(args.observations)]
+    return {key: np.concatenate([d[key] for d in draws]) for key in draws[0]}
+
+
+def load_observation(args: TrainArgs, h, seed: int) -> dict:
+    """The occupancy samples of noise draw ``seed``, from the cache when the scenes have not
+    changed; ``h`` is a sha256 of the scene files, extended here into the cache key."""
+    from r2s2r import reconstruct
+
     h.update(json.dumps({"noise": args.noise, "seed": seed, "q": 4096, "c": 3000, "v": 1}).encode())
     path = os.path.join(args.cache_dir, f"occupancy-{h.hexdigest()[:16]}.npz")
     if os.path.exists(path):

@@ -26,6 +26,7 @@ pub mod scene;
 pub mod seed;
 pub mod sensing;
 pub mod sim;
+mod union_find;
 
 /// The types most programs need, in one import.
 pub mod prelude {

@@ -54,17 +54,16 @@ pub fn convex_decompose(mesh: &TriMesh, params: &DecompositionParams) -> Vec<Tri
         .map(|(v, t)| outward_hull(v, t).filter(is_convex))
         .collect();
     // The voxel hulls are only a fallback: build them just when some exact hull failed.
-    let voxel = if exact.iter().any(Option::is_none) {
-        vhacd.compute_convex_hulls(vhacd_params.convex_hull_downsampling)
-    } else {
-        Vec::new()
-    };
-    let mut voxel = voxel.into_iter().map(Some).chain(std::iter::repeat_with(|| None));
+    let mut voxel =
+        exact.iter().any(Option::is_none).then(|| vhacd.compute_convex_hulls(vhacd_params.convex_hull_downsampling));
     let mut hulls: Vec<TriMesh> = exact
         .into_iter()
-        .filter_map(|h| {
-            let fallback = voxel.next().flatten();
-            h.or_else(|| fallback.and_then(|(v, t)| outward_hull(v, t).filter(is_convex)))
+        .enumerate()
+        .filter_map(|(i, h)| {
+            h.or_else(|| {
+                let (v, t) = std::mem::take(voxel.as_mut()?.get_mut(i)?);
+                outward_hull(v, t).filter(is_convex)
+            })
         })
         .collect();
     if hulls.is_empty() {

@@ -1,5 +1,6 @@
 use super::TriMesh;
 use crate::math::{Point3, Real, Vector3};
+use crate::union_find::find_root;
 
 /// Combinatorial facts about a mesh's surface, used to decide whether it bounds a solid.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -42,26 +43,19 @@ impl MeshTopology {
         let n = undirected.iter().map(|&(_, b)| b as usize + 1).max().unwrap_or(0);
         let mut parent: Vec<u32> = (0..n as u32).collect();
         let mut used = vec![false; n];
-        fn find(p: &mut [u32], mut x: u32) -> u32 {
-            while p[x as usize] != x {
-                p[x as usize] = p[p[x as usize] as usize];
-                x = p[x as usize];
-            }
-            x
-        }
         for (&(a, b), count) in runs(&undirected) {
             edges += 1;
             boundary += usize::from(count == 1);
             non_manifold += usize::from(count > 2);
             used[a as usize] = true;
             used[b as usize] = true;
-            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+            let (ra, rb) = (find_root(&mut parent, a), find_root(&mut parent, b));
             if ra != rb {
                 parent[rb as usize] = ra;
             }
         }
         let vertices = used.iter().filter(|&&u| u).count();
-        let components = (0..n as u32).filter(|&v| used[v as usize] && find(&mut parent, v) == v).count();
+        let components = (0..n as u32).filter(|&v| used[v as usize] && find_root(&mut parent, v) == v).count();
         let faces = (mesh.triangles.len() - degenerate) as i64;
         MeshTopology {
             boundary_edges: boundary,

@@ -4,6 +4,7 @@ use std::collections::{HashMap, HashSet};
 
 use super::{MeshError, TriMesh};
 use crate::math::{Point3, Real, Vector3};
+use crate::union_find::find_root;
 
 /// Tolerances of [`repair_mesh`]; lengths are fractions of the mesh's bounding-box diagonal so
 /// that the same parameters work in millimetres and in metres.
@@ -231,14 +232,6 @@ pub fn repair_mesh(mesh: &TriMesh, params: &RepairParams) -> Result<(TriMesh, Re
     })
 }
 
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
-    while parent[x as usize] != x {
-        parent[x as usize] = parent[parent[x as usize] as usize];
-        x = parent[x as usize];
-    }
-    x
-}
-
 /// Merges the ends of every edge shorter than `length` into the lower-indexed vertex; returns
 /// how many vertices were merged away. Both neighbours of a needle's short edge then repeat a
 /// vertex and are dropped together, so no hole opens.
@@ -250,7 +243,7 @@ fn collapse_short_edges(m: &mut TriMesh, length: Real) -> usize {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
             if a != b && (m.vertices[a as usize] - m.vertices[b as usize]).norm_squared() < l2 {
-                let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+                let (ra, rb) = (find_root(&mut parent, a), find_root(&mut parent, b));
                 if ra != rb {
                     parent[ra.max(rb) as usize] = ra.min(rb);
                     merged += 1;
@@ -260,7 +253,7 @@ fn collapse_short_edges(m: &mut TriMesh, length: Real) -> usize {
     }
     if merged > 0 {
         for t in &mut m.triangles {
-            *t = t.map(|v| find(&mut parent, v));
+            *t = t.map(|v| find_root(&mut parent, v));
         }
     }
     merged
@@ -293,39 +286,10 @@ fn drop_duplicates(m: &mut TriMesh) -> usize {
     before - m.triangles.len()
 }
 
-/// Labels triangles by connected component over shared vertices, numbered in order of first triangle.
-fn component_labels(m: &TriMesh) -> (Vec<u32>, usize) {
-    let mut parent: Vec<u32> = (0..m.vertices.len() as u32).collect();
-    for t in &m.triangles {
-        let a = find(&mut parent, t[0]);
-        for &v in &t[1..] {
-            let b = find(&mut parent, v);
-            if a != b {
-                parent[b as usize] = a;
-            }
-        }
-    }
-    let mut label_of_root = vec![u32::MAX; m.vertices.len()];
-    let mut count = 0;
-    let labels = m
-        .triangles
-        .iter()
-        .map(|t| {
-            let r = find(&mut parent, t[0]) as usize;
-            if label_of_root[r] == u32::MAX {
-                label_of_root[r] = count;
-                count += 1;
-            }
-            label_of_root[r]
-        })
-        .collect();
-    (labels, count as usize)
-}
-
 /// Drops components whose area or vertex count is below `fraction` of the largest's; returns
 /// (components, triangles) dropped.
 fn drop_small_components(m: &mut TriMesh, fraction: Real) -> (usize, usize) {
-    let (labels, count) = component_labels(m);
+    let (labels, count) = m.component_labels();
     if count < 2 {
         return (0, 0);
     }
@@ -477,7 +441,7 @@ fn fill_holes(m: &mut TriMesh, max_edges: usize, max_perimeter: Real, report: &m
 
 /// Reverses every piece whose signed volume is negative, so that normals point out of the solid.
 fn orient_outward(m: &mut TriMesh, flipped: &mut [bool]) {
-    let (labels, count) = component_labels(m);
+    let (labels, count) = m.component_labels();
     let mut volume = vec![0.0; count];
     for (i, &l) in labels.iter().enumerate() {
         let [a, b, c] = m.triangle(i);

@@ -1,6 +1,7 @@
 use crate::math::{Isometry3, Point3, Real, Vector3};
 
 use super::MeshError;
+use crate::union_find::find_root;
 
 /// An indexed triangle mesh in metres, counter-clockwise (outward) winding.
 ///
@@ -112,38 +113,13 @@ impl TriMesh {
         self.triangles.extend(other.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
     }
 
-    /// The connected components (by shared vertices), each as its own mesh.
+    /// The connected components (by shared vertices), each as its own mesh, in order of first triangle.
     pub fn components(&self) -> Vec<TriMesh> {
-        let n = self.vertices.len();
-        let mut parent: Vec<usize> = (0..n).collect();
-        fn find(p: &mut [usize], mut x: usize) -> usize {
-            while p[x] != x {
-                p[x] = p[p[x]];
-                x = p[x];
-            }
-            x
-        }
-        for t in &self.triangles {
-            let a = find(&mut parent, t[0] as usize);
-            for &v in &t[1..] {
-                let b = find(&mut parent, v as usize);
-                if a != b {
-                    parent[b] = a;
-                }
-            }
-        }
-        let mut roots: Vec<usize> = Vec::new();
-        let mut comp_of_root = vec![usize::MAX; n];
-        let mut out: Vec<TriMesh> = Vec::new();
-        let mut remap = vec![u32::MAX; n];
-        for t in &self.triangles {
-            let r = find(&mut parent, t[0] as usize);
-            if comp_of_root[r] == usize::MAX {
-                comp_of_root[r] = out.len();
-                roots.push(r);
-                out.push(TriMesh::default());
-            }
-            let m = &mut out[comp_of_root[r]];
+        let (labels, count) = self.component_labels();
+        let mut out = vec![TriMesh::default(); count];
+        let mut remap = vec![u32::MAX; self.vertices.len()];
+        for (t, &label) in self.triangles.iter().zip(&labels) {
+            let m = &mut out[label as usize];
             let mut tri = [0u32; 3];
             for (k, &v) in t.iter().enumerate() {
                 if remap[v as usize] == u32::MAX {
@@ -155,6 +131,36 @@ impl TriMesh {
             m.triangles.push(tri);
         }
         out
+    }
+
+    /// Each triangle's connected component over shared vertices, numbered in order of first
+    /// triangle, and the number of components.
+    pub(crate) fn component_labels(&self) -> (Vec<u32>, usize) {
+        let mut parent: Vec<u32> = (0..self.vertices.len() as u32).collect();
+        for t in &self.triangles {
+            let a = find_root(&mut parent, t[0]);
+            for &v in &t[1..] {
+                let b = find_root(&mut parent, v);
+                if a != b {
+                    parent[b as usize] = a;
+                }
+            }
+        }
+        let mut label_of_root = vec![u32::MAX; self.vertices.len()];
+        let mut count = 0;
+        let labels = self
+            .triangles
+            .iter()
+            .map(|t| {
+                let r = find_root(&mut parent, t[0]) as usize;
+                if label_of_root[r] == u32::MAX {
+                    label_of_root[r] = count;
+                    count += 1;
+                }
+                label_of_root[r]
+            })
+            .collect();
+        (labels, count as usize)
     }
 
     /// Topology report: boundary and non-manifold edges, orientation, Euler characteristic.

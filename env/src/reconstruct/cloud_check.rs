@@ -3,6 +3,7 @@
 use super::ReconstructError;
 use crate::math::Point3;
 use crate::sensing::{NeighborGrid, remove_statistical_outliers};
+use crate::union_find::find_root;
 
 /// Thresholds of [`check_cloud`].
 #[derive(Clone, Debug, PartialEq)]
@@ -95,25 +96,18 @@ fn pieces(points: &[Point3], link: f64) -> Vec<Vec<usize>> {
     let near: Vec<[u32; LINKS]> = NeighborGrid::for_knn(points, LINKS).map_self_knn(LINKS, |i, nn| {
         std::array::from_fn(|j| nn.get(j).filter(|e| e.0 < link * link).map_or(i as u32, |e| e.1))
     });
-    let mut parent: Vec<usize> = (0..points.len()).collect();
-    fn find(p: &mut [usize], mut x: usize) -> usize {
-        while p[x] != x {
-            p[x] = p[p[x]];
-            x = p[x];
-        }
-        x
-    }
+    let mut parent: Vec<u32> = (0..points.len() as u32).collect();
     for (i, links) in near.iter().enumerate() {
         for &j in links {
-            let (a, b) = (find(&mut parent, i), find(&mut parent, j as usize));
+            let (a, b) = (find_root(&mut parent, i as u32), find_root(&mut parent, j));
             if a != b {
-                parent[a.max(b)] = a.min(b);
+                parent[a.max(b) as usize] = a.min(b);
             }
         }
     }
     let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
     for i in 0..points.len() {
-        let r = find(&mut parent, i);
+        let r = find_root(&mut parent, i as u32) as usize;
         groups.entry(r).or_default().push(i);
     }
     let mut v: Vec<Vec<usize>> = groups.into_values().collect();
