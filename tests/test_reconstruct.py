@@ -147,3 +147,29 @@ def test_box_symmetries_keep_the_normalization_box():
         assert {tuple(c) for c in np.round(moved, 6)} == {tuple(c) for c in corners}
     # All eight symmetries of the square that keep z appear.
     assert len({tuple(np.round(t, 6).ravel()) for t in m}) == 8
+
+
+def test_encoder_pool_is_the_per_cell_max_of_every_plane():
+    """The batch-flattened ``index_reduce`` pooling gives, for each point, the sum over planes
+    of the max over the points sharing its cell, batch by batch, and passes gradients to them."""
+    import torch
+
+    from agents.convonet.model import PLANES, ConvONetConfig, LocalPoolPointnet, plane_coordinates, plane_index
+
+    cfg = ConvONetConfig(hidden=8, c_dim=8, plane_resolution=4, unet_depth=2, unet_filters=4)
+    enc = LocalPoolPointnet(cfg)
+    torch.manual_seed(0)
+    p = torch.rand(2, 50, 3) - 0.5
+    net = torch.randn(2, 50, 5, requires_grad=True)
+    index = {pl: plane_index(plane_coordinates(p, pl, cfg.padding), 4) for pl in PLANES}
+    cells = {pl: (index[pl] + 16 * torch.arange(2)[:, None]).reshape(-1) for pl in PLANES}
+    out = enc.pool(net, cells)
+    expected = torch.zeros(2, 50, 5)
+    for b in range(2):
+        for pl in PLANES:
+            for t in range(50):
+                same = index[pl][b] == index[pl][b, t]
+                expected[b, t] += net[b, same].max(0).values.detach()
+    assert torch.allclose(out, expected)
+    out.sum().backward()
+    assert net.grad is not None and net.grad.abs().sum() > 0

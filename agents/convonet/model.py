@@ -8,6 +8,7 @@ arguments so that a small model can train on two CPU cores.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import asdict, dataclass
 
 import torch
@@ -77,36 +78,43 @@ class LocalPoolPointnet(nn.Module):
         self.fc_c = nn.Linear(h, cfg.c_dim)
         self.unet = UNet(cfg.c_dim, cfg.unet_depth, cfg.unet_filters)
 
-    def pool(self, net: torch.Tensor, index: dict[str, torch.Tensor]) -> torch.Tensor:
-        """Sum over planes of the per-cell max of ``net`` (B, T, C), gathered back per point."""
+    def pool(self, net: torch.Tensor, cells: dict[str, torch.Tensor]) -> torch.Tensor:
+        """Sum over planes of the per-cell max of ``net`` (B, T, C), gathered back per point.
+
+        ``cells`` holds each point's cell in a batch-flattened plane (``b·reso² + index``): rows of a
+        2D tensor reduce and gather along dim 0, several times faster on CPU than a strided
+        ``scatter_reduce`` along dim 1 of (B, reso², C), and with the same values and gradients.
+        """
         b, t, c = net.shape
-        reso2 = self.cfg.plane_resolution**2
-        out = torch.zeros_like(net)
+        flat = net.reshape(b * t, c)
+        out = torch.zeros_like(flat)
         for plane in PLANES:
-            idx = index[plane].unsqueeze(-1).expand(-1, -1, c)
-            cell = torch.full((b, reso2, c), -1e9, dtype=net.dtype, device=net.device)
-            cell = cell.scatter_reduce(1, idx, net, reduce="amax", include_self=False)
-            out = out + cell.gather(1, idx)
-        return out
+            cell = torch.full((b * self.cfg.plane_resolution**2, c), -1e9, dtype=net.dtype, device=net.device)
+            with warnings.catch_warnings():
+                # index_reduce is marked beta; its amax is the reduction needed, and the tests pin it.
+                warnings.filterwarnings("ignore", message=r"index_reduce\(\) is in beta")
+                cell = cell.index_reduce(0, cells[plane], flat, "amax", include_self=False)
+            out = out + cell.index_select(0, cells[plane])
+        return out.view(b, t, c)
 
     def forward(self, p: torch.Tensor) -> dict[str, torch.Tensor]:
         cfg = self.cfg
-        coords = {pl: plane_coordinates(p, pl, cfg.padding) for pl in PLANES}
-        index = {pl: plane_index(coords[pl], cfg.plane_resolution) for pl in PLANES}
+        b, t, _ = p.shape
+        reso = cfg.plane_resolution
+        offset = (torch.arange(b, device=p.device) * reso * reso)[:, None]
+        cells = {pl: (plane_index(plane_coordinates(p, pl, cfg.padding), reso) + offset).reshape(-1) for pl in PLANES}
         net = self.blocks[0](self.fc_pos(p))
         for block in self.blocks[1:]:
-            net = block(torch.cat([net, self.pool(net, index)], dim=2))
+            net = block(torch.cat([net, self.pool(net, cells)], dim=2))
         c = self.fc_c(net)
-        b, _, cd = c.shape
-        reso = cfg.plane_resolution
+        cd = c.shape[-1]
+        flat = c.reshape(b * t, cd)
+        ones = torch.ones_like(flat[:, :1])
         planes = {}
         for pl in PLANES:
-            idx = index[pl].unsqueeze(-1).expand(-1, -1, cd)
-            sums = torch.zeros((b, reso * reso, cd), dtype=c.dtype, device=c.device).scatter_add(1, idx, c)
-            counts = torch.zeros((b, reso * reso, 1), dtype=c.dtype, device=c.device).scatter_add(
-                1, index[pl].unsqueeze(-1), torch.ones_like(c[..., :1])
-            )
-            mean = sums / counts.clamp(min=1.0)
+            sums = torch.zeros((b * reso * reso, cd), dtype=c.dtype, device=c.device).index_add(0, cells[pl], flat)
+            counts = torch.zeros((b * reso * reso, 1), dtype=c.dtype, device=c.device).index_add(0, cells[pl], ones)
+            mean = (sums / counts.clamp(min=1.0)).view(b, reso * reso, cd)
             # (B, C, H=y, W=x): row index is the plane's second axis, as ConvONet's reshape.
             plane = mean.permute(0, 2, 1).reshape(b, cd, reso, reso)
             planes[pl] = self.unet(plane)

@@ -237,6 +237,11 @@ pub fn reconstruct(
             "notes": report.notes,
             "evaluated": report.evaluated,
             "seconds": seconds,
+            "stage_seconds": {
+                "clouds": report.seconds.clouds,
+                "shape": report.seconds.shape,
+                "decompose": report.seconds.decompose,
+            },
             "objects": objects,
         })
         .to_string())

@@ -1,10 +1,11 @@
 //! Per-object reconstruction geometry: MISE + isosurface with an exact occupancy field (the
-//! network's own cost is measured by `r2s2r experiment reconstruction`), and VHACD.
+//! network's own cost is measured by `r2s2r experiment reconstruction`), simplification, and
+//! VHACD on the simplified mesh.
 
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use r2s2r_env::mesh::{DecompositionParams, convex_decompose, sample_surface};
+use r2s2r_env::mesh::{DecompositionParams, convex_decompose, sample_surface, simplify};
 use r2s2r_env::reconstruct::{MeshOccupancy, MiseParams, reconstruct_object_mesh};
 use r2s2r_env::scene::load_scene;
 
@@ -22,7 +23,12 @@ fn bench(c: &mut Criterion) {
     });
     let mesh = reconstruct_object_mesh(&cloud, &mut occupancy, &params).unwrap().mesh;
     eprintln!("reconstructed mesh: {} triangles", mesh.triangles.len());
-    g.bench_function("vhacd_reconstructed", |b| b.iter(|| convex_decompose(&mesh, &DecompositionParams::default())));
+    let faces = r2s2r_env::reconstruct::ReconstructParams::default().max_faces;
+    g.bench_function("simplify_reconstructed", |b| b.iter(|| simplify(&mesh, faces)));
+    let replica_mesh = simplify(&mesh, faces);
+    g.bench_function("vhacd_reconstructed", |b| {
+        b.iter(|| convex_decompose(&replica_mesh, &DecompositionParams::default()))
+    });
     g.finish();
 }
 

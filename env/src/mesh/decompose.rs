@@ -5,39 +5,58 @@ use std::path::{Path, PathBuf};
 use rapier3d::parry::transformation::vhacd::{VHACD, VHACDParameters};
 use sha2::{Digest, Sha256};
 
-use super::{MeshError, TriMesh, read_parts_ply, write_parts_ply};
+use super::{MeshError, TriMesh, read_parts_ply, simplify, write_parts_ply};
 use crate::math::{Point3, Real, to_glam_point};
 
 /// The knobs of [`convex_decompose`]; `Display` prints all of them, for logs and cache keys.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DecompositionParams {
-    /// Voxels along the longest side of the bounding box (default 64, range 16-256; cost grows ~ cubically).
+    /// Voxels along the longest side of the bounding box (default 64, range 16-256; cost grows
+    /// ~ cubically). 48 (about V-HACD's own 100 000 voxels) ran twice as fast on reconstructed
+    /// bowls and mugs, but cut a plain box into pieces that left 4 % of it uncovered.
     pub resolution: u32,
     /// Upper bound on the number of convex pieces (default 32, range 1-1024).
     pub max_hulls: u32,
     /// Largest accepted concavity: hull volume minus solid volume over the mesh's volume
     /// (dimensionless; default 0.01, range 0.001-0.1; lower gives more, tighter pieces).
     pub concavity: Real,
+    /// Triangles the mesh is simplified to before voxelization (default 10 000; 0 keeps every
+    /// triangle). Voxelization tests each triangle against its voxels, so a 10⁵-10⁶ triangle
+    /// isosurface or scan costs seconds; at a few triangles per surface voxel the pieces change
+    /// by less than a voxel.
+    pub max_faces: usize,
 }
 
 impl Default for DecompositionParams {
     fn default() -> Self {
-        DecompositionParams { resolution: 64, max_hulls: 32, concavity: 0.01 }
+        DecompositionParams { resolution: 64, max_hulls: 32, concavity: 0.01, max_faces: 10_000 }
     }
 }
 
 impl std::fmt::Display for DecompositionParams {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "vhacd resolution {} max_hulls {} concavity {}", self.resolution, self.max_hulls, self.concavity)
+        write!(
+            f,
+            "vhacd resolution {} max_hulls {} concavity {} max_faces {}",
+            self.resolution, self.max_hulls, self.concavity, self.max_faces
+        )
     }
 }
 
 /// Splits the solid bounded by `mesh` into convex pieces, each a closed outward mesh.
 ///
+/// A mesh above `max_faces` triangles is first [`simplify`]-ed to that many.
 /// Hulls are built from the mesh's own vertices that fall in each voxel cluster (VHACD's exact
 /// hulls), so they do not grow by a voxel. Flat pieces are dropped; if nothing is left, the one
 /// convex hull of the whole mesh is returned. Output is deterministic for a given input.
 pub fn convex_decompose(mesh: &TriMesh, params: &DecompositionParams) -> Vec<TriMesh> {
+    let simplified;
+    let mesh = if params.max_faces > 0 && mesh.triangles.len() > params.max_faces {
+        simplified = simplify(mesh, params.max_faces);
+        &simplified
+    } else {
+        mesh
+    };
     let points: Vec<_> = mesh.vertices.iter().map(to_glam_point).collect();
     let vhacd_params = VHACDParameters {
         resolution: params.resolution,
@@ -151,7 +170,7 @@ mod test {
 
     #[test]
     fn display_names_every_knob() {
-        let p = DecompositionParams { resolution: 32, max_hulls: 8, concavity: 0.025 };
-        assert_eq!(p.to_string(), "vhacd resolution 32 max_hulls 8 concavity 0.025");
+        let p = DecompositionParams { resolution: 32, max_hulls: 8, concavity: 0.025, max_faces: 500 };
+        assert_eq!(p.to_string(), "vhacd resolution 32 max_hulls 8 concavity 0.025 max_faces 500");
     }
 }

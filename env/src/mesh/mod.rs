@@ -1,4 +1,4 @@
-//! Triangle meshes: the type, its file formats, repair, convex decomposition, topology checks,
+//! Triangle meshes: the type, its file formats, repair, simplification, convex decomposition, topology checks,
 //! surface sampling, inside tests and reconstruction scores.
 
 pub use self::decompose::{DecompositionParams, convex_decompose, convex_decompose_cached};
@@ -10,6 +10,7 @@ pub use self::obj::{read_obj, write_obj};
 pub use self::ply::{read_parts_ply, read_ply, write_parts_ply, write_ply};
 pub use self::repair::{RepairParams, RepairReport, repair_mesh, weld_vertices};
 pub use self::sample::{AreaSampler, sample_surface};
+pub use self::simplify::simplify;
 pub use self::stl::{read_stl, write_stl};
 pub use self::tri_mesh::TriMesh;
 
@@ -22,5 +23,6 @@ mod obj;
 mod ply;
 mod repair;
 mod sample;
+mod simplify;
 mod stl;
 mod tri_mesh;

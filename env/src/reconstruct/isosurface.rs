@@ -26,9 +26,15 @@ pub fn extract_isosurface(grid: &OccupancyGrid) -> Result<TriMesh, ReconstructEr
     let thr = grid.threshold;
     // Padded lattice coordinates run from -1 to n; index them from 0.
     let m = n + 2;
-    let value = |i: usize, j: usize, k: usize| -> f32 {
-        if i == 0 || j == 0 || k == 0 || i > n || j > n || k > n { OUTSIDE } else { grid.value(i - 1, j - 1, k - 1) }
-    };
+    // The padded lattice as one array, so the scan over all m³ cubes reads corners by offset.
+    let mut padded = vec![OUTSIDE; m * m * m];
+    for i in 0..n {
+        for j in 0..n {
+            let row = ((i + 1) * m + j + 1) * m + 1;
+            padded[row..row + n].copy_from_slice(&grid.values[(i * n + j) * n..(i * n + j + 1) * n]);
+        }
+    }
+    let offsets: [usize; 8] = std::array::from_fn(|c| ((c & 1) * m + ((c >> 1) & 1)) * m + ((c >> 2) & 1));
     let mut vertices: Vec<Point3> = Vec::new();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     // Keyed by the edge's two lattice ids in one word; SipHash here cost as much as the marching.
@@ -40,20 +46,14 @@ pub fn extract_isosurface(grid: &OccupancyGrid) -> Result<TriMesh, ReconstructEr
     for i in 0..m - 1 {
         for j in 0..m - 1 {
             for k in 0..m - 1 {
-                let mut ids = [0u32; 8];
-                let mut vals = [0f32; 8];
-                let mut inside = 0;
-                for c in 0..8 {
-                    let (a, b, d) = (i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1));
-                    ids[c] = ((a * m + b) * m + d) as u32;
-                    vals[c] = value(a, b, d);
-                    inside += (vals[c] >= thr) as usize;
-                }
+                let base = (i * m + j) * m + k;
+                let vals = offsets.map(|o| padded[base + o]);
+                let inside = vals.iter().filter(|&&v| v >= thr).count();
                 if inside == 0 || inside == 8 {
                     continue;
                 }
                 for tet in TETS {
-                    let corners = tet.map(|c| (ids[c], vals[c]));
+                    let corners = tet.map(|c| ((base + offsets[c]) as u32, vals[c]));
                     march_tet(&corners, thr, &lattice, grid, &mut vertices, &mut triangles, &mut edge_vertex);
                 }
             }
@@ -74,41 +74,51 @@ fn march_tet(
     triangles: &mut Vec<[u32; 3]>,
     edge_vertex: &mut FxHashMap<u64, u32>,
 ) {
-    let (ins, outs): (Vec<usize>, Vec<usize>) = (0..4).partition(|&c| corners[c].1 >= thr);
-    if ins.is_empty() || outs.is_empty() {
+    // Fixed arrays, not vectors: a 128³ isosurface marches ~10⁵ tetrahedra.
+    let (mut ins, mut outs) = ([0usize; 4], [0usize; 4]);
+    let (mut ni, mut no) = (0, 0);
+    for (c, &(_, v)) in corners.iter().enumerate() {
+        if v >= thr {
+            ins[ni] = c;
+            ni += 1;
+        } else {
+            outs[no] = c;
+            no += 1;
+        }
+    }
+    if ni == 0 || no == 0 {
         return;
     }
     // The crossing edges, as (inside corner, outside corner), in a cyclic order.
-    let edges: Vec<(usize, usize)> = match (ins.len(), outs.len()) {
-        (1, 3) => outs.iter().map(|&o| (ins[0], o)).collect(),
-        (3, 1) => ins.iter().map(|&a| (a, outs[0])).collect(),
-        _ => vec![(ins[0], outs[0]), (ins[0], outs[1]), (ins[1], outs[1]), (ins[1], outs[0])],
+    let (edges, n_edges) = match (ni, no) {
+        (1, 3) => ([(ins[0], outs[0]), (ins[0], outs[1]), (ins[0], outs[2]), (0, 0)], 3),
+        (3, 1) => ([(ins[0], outs[0]), (ins[1], outs[0]), (ins[2], outs[0]), (0, 0)], 3),
+        _ => ([(ins[0], outs[0]), (ins[0], outs[1]), (ins[1], outs[1]), (ins[1], outs[0])], 4),
     };
+    let edges = &edges[..n_edges];
     let pos = |c: usize| Point3::from(lattice(corners[c].0));
     // Orientation from the edge midpoints, which never degenerate, then the real crossings.
-    let mid: Vec<Point3> = edges.iter().map(|&(a, b)| nalgebra::center(&pos(a), &pos(b))).collect();
+    let mid = [0, 1, 2].map(|e| nalgebra::center(&pos(edges[e].0), &pos(edges[e].1)));
     let centroid = |cs: &[usize]| cs.iter().map(|&c| pos(c).coords).sum::<nalgebra::Vector3<Real>>() / cs.len() as Real;
-    let outward = centroid(&outs) - centroid(&ins);
+    let outward = centroid(&outs[..no]) - centroid(&ins[..ni]);
     let normal = (mid[1] - mid[0]).cross(&(mid[2] - mid[0]));
     let flip = normal.dot(&outward) < 0.0;
-    let ids: Vec<u32> = edges
-        .iter()
-        .map(|&(a, b)| {
-            let (ia, va) = corners[a];
-            let (ib, vb) = corners[b];
-            let key = (u64::from(ia.min(ib)) << 32) | u64::from(ia.max(ib));
-            *edge_vertex.entry(key).or_insert_with(|| {
-                let t = ((thr - va) / (vb - va)).clamp(0.0, 1.0) as Real;
-                let (pa, pb) = (lattice(ia), lattice(ib));
-                let g = [0, 1, 2].map(|x| pa[x] + t * (pb[x] - pa[x]));
-                vertices.push(grid.position(g));
-                vertices.len() as u32 - 1
-            })
-        })
-        .collect();
+    let mut ids = [0u32; 4];
+    for (slot, &(a, b)) in ids.iter_mut().zip(edges) {
+        let (ia, va) = corners[a];
+        let (ib, vb) = corners[b];
+        let key = (u64::from(ia.min(ib)) << 32) | u64::from(ia.max(ib));
+        *slot = *edge_vertex.entry(key).or_insert_with(|| {
+            let t = ((thr - va) / (vb - va)).clamp(0.0, 1.0) as Real;
+            let (pa, pb) = (lattice(ia), lattice(ib));
+            let g = [0, 1, 2].map(|x| pa[x] + t * (pb[x] - pa[x]));
+            vertices.push(grid.position(g));
+            vertices.len() as u32 - 1
+        });
+    }
     let mut emit = |a: u32, b: u32, c: u32| triangles.push(if flip { [a, c, b] } else { [a, b, c] });
     emit(ids[0], ids[1], ids[2]);
-    if ids.len() == 4 {
+    if n_edges == 4 {
         emit(ids[0], ids[2], ids[3]);
     }
 }

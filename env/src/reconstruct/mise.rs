@@ -18,13 +18,15 @@ pub struct MiseParams {
     pub threshold: Real,
     /// The lattice spans `[-(1 + padding)/2, (1 + padding)/2]³` of the normalized frame (default 0.1, ≥ 0).
     pub padding: Real,
-    /// Most points handed to the occupancy callback at once (default 100 000, ≥ 1).
+    /// Most points handed to the occupancy callback at once (default 8192, ≥ 1). A network's
+    /// activations for a batch this size stay in cache: ConvONet's decoder ran 2.5x faster per
+    /// point on 8192-point batches than on 70 000-point ones.
     pub batch_points: usize,
 }
 
 impl Default for MiseParams {
     fn default() -> Self {
-        MiseParams { resolution_0: 32, upsampling_steps: 2, threshold: 0.2, padding: 0.1, batch_points: 100_000 }
+        MiseParams { resolution_0: 32, upsampling_steps: 2, threshold: 0.2, padding: 0.1, batch_points: 8192 }
     }
 }
 

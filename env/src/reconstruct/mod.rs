@@ -14,7 +14,7 @@ pub use self::normalization::Normalization;
 pub use self::object_mesh::{ObjectReconstruction, reconstruct_object_mesh};
 pub use self::occupancy_model::{MeshOccupancy, OccupancyModel};
 pub use self::occupancy_samples::{OccupancySample, OccupancySampleParams, occupancy_samples};
-pub use self::replica::{ReconstructParams, ReplicaReport, reconstruct_scene};
+pub use self::replica::{ReconstructParams, ReplicaReport, StageSeconds, reconstruct_scene};
 pub use self::retrieval::{RetrievalDatabase, RetrievalParams};
 pub use self::shape_method::ShapeMethod;
 

@@ -176,7 +176,11 @@ def run_reconstruction(args) -> int:
                 seed=args.seed + k,
             )
             notes += [f"{r['scene']} {m}: {n}" for n in r["notes"]]
-            seconds.setdefault(m, []).append(r["seconds"] / max(1, len(r["objects"])))
+            per = max(1, len(r["objects"]))
+            stages = r["stage_seconds"]
+            seconds.setdefault(m, []).append(
+                (r["seconds"] / per, stages["clouds"] / per, stages["shape"] / per, stages["decompose"] / per)
+            )
             for o in r["objects"]:
                 rows.append({"method": m, "category": o["category"], **{k2: o[k2] for k2 in METRICS}})
             if m == "convonet" and k < args.pictures:
@@ -196,10 +200,17 @@ def run_reconstruction(args) -> int:
         "\nChamfer-L1 and the F-score threshold (1 %) are in units of each object's largest extent; "
         "IoU on uniform points of the padded unit cube; objects left out of a replica score IoU 0.\n"
     )
-    md += "\n## Time per object (median over scenes, s)\n\n| method | s/object |\n|---|---|\n"
+    md += (
+        "\n## Time per object (median over scenes, s)\n\n"
+        "| method | s/object | clouds | shape | decomposition |\n|---|---|---|---|---|\n"
+    )
     for m, v in seconds.items():
-        v = sorted(v)
-        md += f"| {m} | {v[len(v) // 2]:.3f} |\n"
+        med = [sorted(col)[len(col) // 2] for col in zip(*v)]
+        md += f"| {m} | " + " | ".join(f"{x:.3f}" for x in med) + " |\n"
+    md += (
+        "\nshape: the method's world-frame mesh (for convonet: encoding, MISE, isosurface, placement); "
+        "decomposition: VHACD, after simplification to its face budget.\n"
+    )
     if notes:
         md += "\n## Notes\n\n" + "".join(f"- {n}\n" for n in notes)
     _write_atomic(os.path.join(args.out, "reconstruction.md"), md)
