@@ -226,7 +226,16 @@ fn algorithm_1_with_oracle_occupancy_places_every_object_where_it_stands() {
         // The oracle's field is exact; what is lost is the unseen bottom that sets the bounds.
         assert!(m.iou > 0.8, "object {i}: {m:?}");
         assert_eq!(o.pose.rotation, Isometry3::identity().rotation);
+        // Simplified to the face budget, still closed.
+        let topo = o.model.mesh.topology();
+        assert!(
+            o.model.mesh.triangles.len() <= params.max_faces && topo.is_watertight(),
+            "object {i}: {} faces, {topo:?}",
+            o.model.mesh.triangles.len()
+        );
     }
+    let t = report.seconds;
+    assert!(t.clouds > 0.0 && t.shape > 0.0 && t.decompose > 0.0, "{t:?}");
 }
 
 #[test]

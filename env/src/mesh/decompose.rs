@@ -47,8 +47,9 @@ impl std::fmt::Display for DecompositionParams {
 ///
 /// A mesh above `max_faces` triangles is first [`simplify`]-ed to that many.
 /// Hulls are built from the mesh's own vertices that fall in each voxel cluster (VHACD's exact
-/// hulls), so they do not grow by a voxel. Flat pieces are dropped; if nothing is left, the one
-/// convex hull of the whole mesh is returned. Output is deterministic for a given input.
+/// hulls), so they do not grow by a voxel. Flat pieces are dropped; if nothing is left, or
+/// VHACD fails at the resolution and the three next to it, the one convex hull of the whole
+/// mesh is returned. Output is deterministic for a given input.
 pub fn convex_decompose(mesh: &TriMesh, params: &DecompositionParams) -> Vec<TriMesh> {
     let simplified;
     let mesh = if params.max_faces > 0 && mesh.triangles.len() > params.max_faces {
@@ -58,24 +59,53 @@ pub fn convex_decompose(mesh: &TriMesh, params: &DecompositionParams) -> Vec<Tri
         mesh
     };
     let points: Vec<_> = mesh.vertices.iter().map(to_glam_point).collect();
+    // parry's VHACD panics on some voxel sets (its quickhull's "unfinished work" error); a grid
+    // one voxel finer or coarser gives other sets, so nearby resolutions are tried in turn.
+    let r = params.resolution;
+    let hulls = [r, r + 1, r.saturating_sub(1).max(2), r + 2]
+        .into_iter()
+        .find_map(|resolution| quietly(|| vhacd_hulls(mesh, &points, params, resolution)))
+        .filter(|h| !h.is_empty())
+        .unwrap_or_else(|| {
+            rapier3d::parry::transformation::try_convex_hull(&points)
+                .ok()
+                .and_then(|(v, t)| outward_hull(v, t).filter(is_convex))
+                .into_iter()
+                .collect()
+        });
+    // Re-index each hull in order of first use, exactly as reading the cache file back does.
+    let mut all = TriMesh::default();
+    for h in &hulls {
+        all.append(h);
+    }
+    all.components()
+}
+
+/// VHACD's pieces of `mesh` at `resolution`, as closed convex meshes; flat ones dropped.
+fn vhacd_hulls(
+    mesh: &TriMesh,
+    points: &[rapier3d::math::Vector],
+    params: &DecompositionParams,
+    resolution: u32,
+) -> Vec<TriMesh> {
     let vhacd_params = VHACDParameters {
-        resolution: params.resolution,
+        resolution,
         max_convex_hulls: params.max_hulls,
         concavity: params.concavity as f32,
         ..VHACDParameters::default()
     };
-    let vhacd = VHACD::decompose(&vhacd_params, &points, &mesh.triangles, true);
+    let vhacd = VHACD::decompose(&vhacd_params, points, &mesh.triangles, true);
     // parry's f32 quickhull sometimes folds a face inward on the nearly coplanar points of an
     // exact hull; the voxel hull of the same piece (one voxel looser) is the fallback.
     let exact: Vec<Option<TriMesh>> = vhacd
-        .compute_exact_convex_hulls(&points, &mesh.triangles)
+        .compute_exact_convex_hulls(points, &mesh.triangles)
         .into_iter()
         .map(|(v, t)| outward_hull(v, t).filter(is_convex))
         .collect();
     // The voxel hulls are only a fallback: build them just when some exact hull failed.
     let mut voxel =
         exact.iter().any(Option::is_none).then(|| vhacd.compute_convex_hulls(vhacd_params.convex_hull_downsampling));
-    let mut hulls: Vec<TriMesh> = exact
+    exact
         .into_iter()
         .enumerate()
         .filter_map(|(i, h)| {
@@ -84,17 +114,29 @@ pub fn convex_decompose(mesh: &TriMesh, params: &DecompositionParams) -> Vec<Tri
                 outward_hull(v, t).filter(is_convex)
             })
         })
-        .collect();
-    if hulls.is_empty() {
-        let (v, t) = rapier3d::parry::transformation::convex_hull(&points);
-        hulls.extend(outward_hull(v, t).filter(is_convex));
-    }
-    // Re-index each hull in order of first use, exactly as reading the cache file back does.
-    let mut all = TriMesh::default();
-    for h in &hulls {
-        all.append(h);
-    }
-    all.components()
+        .collect()
+}
+
+thread_local! {
+    static QUIET: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `f`, turning a panic into `None` without printing it: the caller has a fallback, so
+/// the message would read as a crash. Other threads' panics print as before.
+fn quietly<R>(f: impl FnOnce() -> R) -> Option<R> {
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !QUIET.with(|q| q.get()) {
+                previous(info)
+            }
+        }))
+    });
+    let was = QUIET.with(|q| q.replace(true));
+    let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).ok();
+    QUIET.with(|q| q.set(was));
+    out
 }
 
 fn outward_hull(vertices: Vec<rapier3d::math::Vector>, triangles: Vec<[u32; 3]>) -> Option<TriMesh> {

@@ -205,6 +205,11 @@ impl Decimator {
                 let moved = |i: u32| if i == w { target } else { corner(i) };
                 let n_old = (corner(t[1]) - corner(t[0])).cross(&(corner(t[2]) - corner(t[0])));
                 let n_new = (moved(t[1]) - moved(t[0])).cross(&(moved(t[2]) - moved(t[0])));
+                // A face of zero area (an isosurface crossing exactly at a lattice point) has no
+                // orientation to keep; were it checked, its vertices could never move.
+                if n_old == Vector3::zeros() {
+                    continue;
+                }
                 // Reject turns beyond ~80° and slivers: both would fold or crease the surface.
                 if n_new.dot(&n_old) <= 0.2 * n_new.norm() * n_old.norm() || n_new.norm() <= 1e-3 * n_old.norm() {
                     return false;
@@ -261,34 +266,55 @@ impl Decimator {
             // The pass takes edges below a cost quantile in mesh order, not sorted by cost: a
             // collapse touches a few kilobytes of faces and vertices, which mesh order finds in
             // cache and cost order does not (3x slower on a 300 000-face isosurface).
-            let keep = (2 * budget).min(queue.len());
             let mut costs: Vec<f32> = queue.iter().map(|c| c.cost).collect();
-            let limit =
-                if keep < costs.len() { *costs.select_nth_unstable_by(keep, f32::total_cmp).1 } else { f32::INFINITY };
-            let mut done = 0;
             locked.iter_mut().for_each(|l| *l = false);
-            for c in queue {
-                if done == budget || self.live_faces <= max_faces {
+            let mut done = 0;
+            let mut keep = 2 * budget;
+            // The cheapest edges can all be blocked (by the link condition or folds): then the
+            // quantile widens, fourfold at a time, until the pass has made progress.
+            loop {
+                let limit = if keep < costs.len() {
+                    *costs.select_nth_unstable_by(keep, f32::total_cmp).1
+                } else {
+                    f32::INFINITY
+                };
+                done += self.sweep(&queue, limit, budget - done, max_faces, &mut locked);
+                if done > 0 || limit == f32::INFINITY {
                     break;
                 }
-                if c.cost > limit {
-                    continue;
-                }
-                let (u, v) = (c.u, c.v);
-                if locked[u as usize] || locked[v as usize] || !self.alive[u as usize] || !self.alive[v as usize] {
-                    continue;
-                }
-                let target = self.target(u, v).1;
-                if self.can_collapse(u, v, target) {
-                    self.collapse(u, v, target);
-                    locked[u as usize] = true;
-                    done += 1;
-                }
+                keep *= 4;
             }
             if done == 0 {
                 break;
             }
         }
+    }
+
+    /// Collapses up to `budget` edges of `queue` costing at most `limit`, in queue order, each
+    /// if it is still valid and touches no vertex moved in this pass; returns how many.
+    fn sweep(&mut self, queue: &[Collapse], limit: f32, budget: usize, max_faces: usize, locked: &mut [bool]) -> usize {
+        let mut done = 0;
+        for c in queue {
+            if done == budget || self.live_faces <= max_faces {
+                break;
+            }
+            let (u, v) = (c.u, c.v);
+            if c.cost > limit
+                || locked[u as usize]
+                || locked[v as usize]
+                || !self.alive[u as usize]
+                || !self.alive[v as usize]
+            {
+                continue;
+            }
+            let target = self.target(u, v).1;
+            if self.can_collapse(u, v, target) {
+                self.collapse(u, v, target);
+                locked[u as usize] = true;
+                done += 1;
+            }
+        }
+        done
     }
 
     /// The live faces over the live vertices, renumbered in order of first use.

@@ -25,7 +25,7 @@ def add_parser(sub) -> None:
         "--count", type=int, default=80, help="train scenes to generate without --scenes (default 80, as the paper)"
     )
     c.add_argument(
-        "--steps", type=int, default=8000, help="optimizer steps (default 8000: 80 min on one core of this host)"
+        "--steps", type=int, default=14000, help="optimizer steps (default 14000: 81 min on one core of this host)"
     )
     c.add_argument("--batch", type=int, default=8, help="objects per batch (default 8)")
     c.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate, decayed by a cosine (default 1e-3)")
