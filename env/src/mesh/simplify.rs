@@ -103,8 +103,14 @@ impl Decimator {
             }
             t.iter().for_each(|&v| around[v as usize].push(f as u32));
         }
+        let mut edges: Vec<(u32, u32)> = mesh
+            .triangles
+            .iter()
+            .flat_map(|t| (0..3).map(move |k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]))))
+            .collect();
+        edges.sort_unstable();
         let mut boundary = vec![false; n];
-        for run in Self::edge_runs(&mesh.triangles).chunk_by(|a, b| a == b) {
+        for run in edges.chunk_by(|a, b| a == b) {
             if run.len() != 2 {
                 // Open (one face) or non-manifold (three or more): both ends are frozen.
                 boundary[run[0].0 as usize] = true;
@@ -122,16 +128,6 @@ impl Decimator {
             live_faces: mesh.triangles.len(),
             scratch: Default::default(),
         }
-    }
-
-    /// Every edge of `faces` once per face that has it, as `(low, high)`, sorted.
-    fn edge_runs<'a>(faces: impl IntoIterator<Item = &'a [u32; 3]>) -> Vec<(u32, u32)> {
-        let mut edges: Vec<(u32, u32)> = faces
-            .into_iter()
-            .flat_map(|t| (0..3).map(move |k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]))))
-            .collect();
-        edges.sort_unstable();
-        edges
     }
 
     /// The collapse of edge `(u, v)` at its current cost, unless an end is frozen.
@@ -183,8 +179,7 @@ impl Decimator {
     }
 
     fn link_and_flip_ok(&self, u: u32, v: u32, target: Point3, nu: &mut Vec<u32>, nv: &mut Vec<u32>) -> bool {
-        let shared: Vec<u32> = self.live_around(u).filter(|&f| self.faces[f as usize].contains(&v)).collect();
-        if shared.len() != 2 {
+        if self.live_around(u).filter(|&f| self.faces[f as usize].contains(&v)).count() != 2 {
             return false;
         }
         // Link condition: the only common neighbours are the two apexes of the edge's faces;

@@ -137,7 +137,11 @@ pub fn reconstruct_scene(
                 }
             },
         };
-        let mesh_w = if params.max_faces > 0 { simplify(&mesh_w, params.max_faces) } else { mesh_w };
+        let mesh_w = if params.max_faces > 0 && mesh_w.triangles.len() > params.max_faces {
+            simplify(&mesh_w, params.max_faces)
+        } else {
+            mesh_w
+        };
         report.seconds.shape += lap();
         let center = center.unwrap_or_else(|| {
             let (lo, hi) = mesh_w.aabb();
