@@ -245,6 +245,11 @@ impl Decimator {
     /// at every level and ran 20x slower.
     fn run(&mut self, max_faces: usize) {
         let mut locked = vec![false; self.pos.len()];
+        // Each face's three edge costs from the pass that last computed them (NaN: frozen). Only
+        // edges at a vertex moved by the previous pass need new ones, a small share after the
+        // first pass; the rest are the same numbers, so the result does not change.
+        let mut cost = vec![f32::NAN; 3 * self.faces.len()];
+        let mut moved = vec![true; self.pos.len()];
         while self.live_faces > max_faces {
             // Each edge of a closed, consistently wound surface runs low-to-high in exactly one
             // of its two faces; edges that do not are frozen (boundary) anyway.
@@ -252,10 +257,16 @@ impl Decimator {
                 .faces
                 .iter()
                 .zip(&self.face_alive)
-                .filter(|(_, a)| **a)
-                .flat_map(|(t, _)| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
-                .filter(|(u, v)| u < v)
-                .filter_map(|(u, v)| self.candidate(u, v))
+                .enumerate()
+                .filter(|(_, (_, a))| **a)
+                .flat_map(|(f, (t, _))| (0..3).map(move |k| (3 * f + k, t[k], t[(k + 1) % 3])))
+                .filter(|(_, u, v)| u < v)
+                .filter_map(|(slot, u, v)| {
+                    if moved[u as usize] || moved[v as usize] {
+                        cost[slot] = self.candidate(u, v).map_or(f32::NAN, |c| c.cost);
+                    }
+                    (!cost[slot].is_nan()).then_some(Collapse { cost: cost[slot], u, v })
+                })
                 .collect();
             let budget = ((self.live_faces - max_faces).div_ceil(2)).min(self.live_faces / 4 + 1);
             // The pass takes edges below a cost quantile in mesh order, not sorted by cost: a
@@ -282,6 +293,7 @@ impl Decimator {
             if done == 0 {
                 break;
             }
+            std::mem::swap(&mut moved, &mut locked);
         }
     }
 

@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::time::Instant;
 
 use super::{
     CloudCheckParams, CloudVerdict, MiseParams, ReconstructError, ShapeMethod, check_cloud, reconstruct_object_mesh,
@@ -83,83 +84,98 @@ pub fn reconstruct_scene(
 ) -> Result<(Scene, ReplicaReport), ReconstructError> {
     let name = method.name().to_string();
     let raw = ObjectCloudParams { voxel: 0.0, nb_neighbors: 0, std_ratio: 2.0 };
-    let mut clock = std::time::Instant::now();
+    let mut clock = Instant::now();
     let mut lap = move || {
-        let now = std::time::Instant::now();
+        let now = Instant::now();
         let dt = (now - clock).as_secs_f64();
         clock = now;
         dt
     };
     let clouds = obs.object_clouds(scene.objects.len(), &raw)?;
     let mut report = ReplicaReport::default();
+    // The method runs here, one object at a time (it may hold a Python model); simplification
+    // and decomposition are pure Rust and run on a second thread, so object i is decomposed
+    // while object i + 1 is reconstructed. Each object's result depends on its mesh alone, so the
+    // replica is the same bytes as a sequential run.
+    let finished = std::thread::scope(|s| {
+        let (tx, rx) = std::sync::mpsc::channel::<(usize, TriMesh, Option<Point3>)>();
+        let worker = s.spawn(move || {
+            rx.into_iter().map(|(i, mesh_w, center)| finish_object(i, mesh_w, center, params)).collect::<Vec<_>>()
+        });
+        let shaped = (|| {
+            for (i, (src, cloud)) in scene.objects.iter().zip(&clouds).enumerate() {
+                report.cloud_points.push(cloud.len());
+                let mut note = |s: String| report.notes.push(format!("object {i} ({}): {s}", src.model.id));
+                if let ShapeMethod::GroundTruth = method {
+                    report.replica_index.push(Some(i));
+                    continue;
+                }
+                let verdict = check_cloud(&cloud.points, &params.check)?;
+                report.seconds.clouds += lap();
+                let points = match verdict {
+                    CloudVerdict::Skip(why) => {
+                        note(why);
+                        report.replica_index.push(None);
+                        continue;
+                    }
+                    CloudVerdict::Use { points, note: n } => {
+                        if let Some(n) = n {
+                            note(n);
+                        }
+                        points
+                    }
+                };
+                let (mesh_w, center) = match method {
+                    ShapeMethod::GroundTruth => unreachable!("handled above"),
+                    ShapeMethod::Hull => (convex_hull(&points)?, None),
+                    ShapeMethod::Retrieval(db) => match db.fit(src.category(), &points) {
+                        Some((mesh, _, _)) => (mesh, None),
+                        None => {
+                            note(format!("no {} in the retrieval database: used the convex hull", src.category()));
+                            (convex_hull(&points)?, None)
+                        }
+                    },
+                    ShapeMethod::Learned { model, .. } => {
+                        match reconstruct_object_mesh(&points, &mut **model, &params.mise) {
+                            Ok(r) => {
+                                report.evaluated += r.evaluated;
+                                (r.mesh, Some(r.normalization.center))
+                            }
+                            Err(e) => {
+                                note(format!("{e}: used the convex hull"));
+                                (convex_hull(&points)?, None)
+                            }
+                        }
+                    }
+                };
+                report.seconds.shape += lap();
+                report.replica_index.push(Some(i));
+                // The worker only stops early by panicking, which the join below re-raises.
+                let _ = tx.send((i, mesh_w, center));
+            }
+            Ok::<(), ReconstructError>(())
+        })();
+        drop(tx);
+        let finished = worker.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        shaped.map(|()| finished)
+    })?;
+    let mut finished = finished.into_iter();
     let mut objects = Vec::new();
-    for (i, (src, cloud)) in scene.objects.iter().zip(&clouds).enumerate() {
-        report.cloud_points.push(cloud.len());
-        let mut note = |s: String| report.notes.push(format!("object {i} ({}): {s}", src.model.id));
+    for (i, slot) in report.replica_index.iter_mut().enumerate() {
+        let src = &scene.objects[i];
+        if slot.is_none() {
+            continue;
+        }
+        *slot = Some(objects.len());
         if let ShapeMethod::GroundTruth = method {
-            report.replica_index.push(Some(objects.len()));
             objects.push(src.clone());
             continue;
         }
-        let verdict = check_cloud(&cloud.points, &params.check)?;
-        report.seconds.clouds += lap();
-        let points = match verdict {
-            CloudVerdict::Skip(why) => {
-                note(why);
-                report.replica_index.push(None);
-                continue;
-            }
-            CloudVerdict::Use { points, note: n } => {
-                if let Some(n) = n {
-                    note(n);
-                }
-                points
-            }
-        };
-        let (mesh_w, center) = match method {
-            ShapeMethod::GroundTruth => unreachable!("handled above"),
-            ShapeMethod::Hull => (convex_hull(&points)?, None),
-            ShapeMethod::Retrieval(db) => match db.fit(src.category(), &points) {
-                Some((mesh, _, _)) => (mesh, None),
-                None => {
-                    note(format!("no {} in the retrieval database: used the convex hull", src.category()));
-                    (convex_hull(&points)?, None)
-                }
-            },
-            ShapeMethod::Learned { model, .. } => match reconstruct_object_mesh(&points, &mut **model, &params.mise) {
-                Ok(r) => {
-                    report.evaluated += r.evaluated;
-                    (r.mesh, Some(r.normalization.center))
-                }
-                Err(e) => {
-                    note(format!("{e}: used the convex hull"));
-                    (convex_hull(&points)?, None)
-                }
-            },
-        };
-        let mesh_w = if params.max_faces > 0 && mesh_w.triangles.len() > params.max_faces {
-            simplify(&mesh_w, params.max_faces)
-        } else {
-            mesh_w
-        };
-        report.seconds.shape += lap();
-        let center = center.unwrap_or_else(|| {
-            let (lo, hi) = mesh_w.aabb();
-            nalgebra::center(&lo, &hi)
-        });
-        let mesh = TriMesh {
-            vertices: mesh_w.vertices.iter().map(|p| Point3::from(p - center.coords)).collect(),
-            triangles: mesh_w.triangles,
-        };
-        let parts = match &params.cache_dir {
-            Some(dir) => {
-                std::fs::create_dir_all(dir)
-                    .map_err(|e| crate::mesh::MeshError::Io { path: dir.clone(), source: e })?;
-                convex_decompose_cached(&mesh, &params.decomposition, dir)?.0
-            }
-            None => convex_decompose(&mesh, &params.decomposition),
-        };
-        report.seconds.decompose += lap();
+        let done = finished.next().expect("one finished object per reconstructed one")?;
+        debug_assert_eq!(done.index, i);
+        report.seconds.shape += done.simplify_seconds;
+        report.seconds.decompose += done.decompose_seconds;
+        let mesh = done.mesh;
         let density = src.model.mass / src.model.mesh.volume().max(1e-12);
         let hash = mesh.content_hash();
         let model = ObjectModel {
@@ -168,11 +184,10 @@ pub fn reconstruct_scene(
             mass: (density * mesh.volume()).max(1e-4),
             friction: src.model.friction,
             mesh,
-            parts,
+            parts: done.parts,
         };
-        report.replica_index.push(Some(objects.len()));
-        objects
-            .push(SceneObject { pose: Isometry3::translation(center.x, center.y, center.z), model: Arc::new(model) });
+        let c = done.center;
+        objects.push(SceneObject { pose: Isometry3::translation(c.x, c.y, c.z), model: Arc::new(model) });
     }
     let replica = Scene {
         id: format!("{}_{name}", scene.id),
@@ -182,6 +197,50 @@ pub fn reconstruct_scene(
         objects,
     };
     Ok((replica, report))
+}
+
+/// One object's mesh after simplification and decomposition, centred on `center`.
+struct FinishedObject {
+    index: usize,
+    mesh: TriMesh,
+    center: Point3,
+    parts: Vec<TriMesh>,
+    simplify_seconds: f64,
+    decompose_seconds: f64,
+}
+
+/// Simplifies a world-frame mesh to the face budget, recentres it (on `center`, or its box's
+/// centre) and convex-decomposes it.
+fn finish_object(
+    index: usize,
+    mesh_w: TriMesh,
+    center: Option<Point3>,
+    params: &ReconstructParams,
+) -> Result<FinishedObject, ReconstructError> {
+    let t0 = Instant::now();
+    let mesh_w = if params.max_faces > 0 && mesh_w.triangles.len() > params.max_faces {
+        simplify(&mesh_w, params.max_faces)
+    } else {
+        mesh_w
+    };
+    let center = center.unwrap_or_else(|| {
+        let (lo, hi) = mesh_w.aabb();
+        nalgebra::center(&lo, &hi)
+    });
+    let mesh = TriMesh {
+        vertices: mesh_w.vertices.iter().map(|p| Point3::from(p - center.coords)).collect(),
+        triangles: mesh_w.triangles,
+    };
+    let simplify_seconds = t0.elapsed().as_secs_f64();
+    let parts = match &params.cache_dir {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).map_err(|e| crate::mesh::MeshError::Io { path: dir.clone(), source: e })?;
+            convex_decompose_cached(&mesh, &params.decomposition, dir)?.0
+        }
+        None => convex_decompose(&mesh, &params.decomposition),
+    };
+    let decompose_seconds = t0.elapsed().as_secs_f64() - simplify_seconds;
+    Ok(FinishedObject { index, mesh, center, parts, simplify_seconds, decompose_seconds })
 }
 
 /// The outward convex hull of `points`, the geometric baseline.
