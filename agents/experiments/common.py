@@ -31,13 +31,17 @@ class Size:
 QUICK = Size(
     scenes=1, seeds=1, candidates=96, trials=3, cgn_steps=10, vgn_steps=6, grasps_per_object=1, train_sizes=[1, 2]
 )
+#: The documented setting: 5 scenes x 3 evaluation seeds, on the demo's labels and training
+#: schedule. On two CPU cores one VGN step at batch 32 takes about 2.4 s and one CGN step 0.6 s,
+#: so the earlier 1000 candidates with 1500 CGN and 600 VGN steps per model came to about 45 min
+#: per scene and method: some 12 h for Table I alone.
 FULL = Size(
     scenes=5,
     seeds=3,
-    candidates=1000,
+    candidates=600,
     trials=5,
-    cgn_steps=1500,
-    vgn_steps=600,
+    cgn_steps=300,
+    vgn_steps=150,
     grasps_per_object=2,
     train_sizes=[5, 10, 20, 29],
 )

@@ -15,7 +15,7 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "what",
-        choices=["objects", "can-grasp", "label", "ray", "env", "sensing"],
+        choices=["objects", "can-grasp", "label", "ray", "env", "sensing", "reconstruct"],
         help="objects: build the 546-object set; sample+settle a scene. "
         "can-grasp: the peers' standard can-grasp trial (one JSON line, as shared/bench/peers). "
         "label: label a 10-object scene (--candidates x --label-trials), beside VGN's PyBullet labeller estimated "
@@ -24,7 +24,10 @@ def add_parser(sub) -> None:
         "each, median). "
         "env: grasp attempts per second through R2S2RGrasp (reset + step, observation included), "
         "single env vs the native vector env. "
-        "sensing: the sensing peers' tasks on their shared input (JSON lines, as shared/bench/sensing)",
+        "sensing: the sensing peers' tasks on their shared input (JSON lines, as shared/bench/sensing). "
+        "reconstruct: the replica of --scene (default the shipped test_0000) by --method (default convonet), "
+        "observation, clouds, shape and VHACD with an empty decomposition cache each time; wall seconds per object "
+        "(decomposition overlaps the next object's shape on a second thread) and each stage's own seconds",
     )
     p.add_argument("--repeats", type=int, default=5, help="objects, env: timed repetitions (default 5)")
     p.add_argument("--seed", type=int, default=0, help="objects: seed (default 0)")
@@ -38,7 +41,10 @@ def add_parser(sub) -> None:
     p.add_argument("--save-seg", default=None, help="sensing: write the segmentation (V,H,W) int16 .npy here")
     p.add_argument("--label", default="default", help="can-grasp: configuration name in the JSON line")
     p.add_argument("--variant", choices=["single", "clutter", "both"], default="both", help="can-grasp variant")
-    p.add_argument("--scene", default=None, help="label: scene to label (default: a 10-object test scene)")
+    p.add_argument(
+        "--scene", default=None, help="label, reconstruct: the scene (default: a 10-object test scene; test_0000)"
+    )
+    p.add_argument("--method", default="convonet", help="reconstruct: convonet, retrieval or hull (default convonet)")
     p.add_argument("--candidates", type=int, default=1000, help="label: candidates (default 1000)")
     p.add_argument("--label-trials", type=int, default=5, help="label: trials per candidate (default 5)")
     p.add_argument(
@@ -101,6 +107,9 @@ def run(args) -> int:
     if args.what == "ray":
         print(json.dumps(bench_ray(args), indent=2))
         return 0
+    if args.what == "reconstruct":
+        print(json.dumps(bench_reconstruct(args), indent=2))
+        return 0
     print(json.dumps(json.loads(_r2s2r.bench_objects(args.repeats, args.seed)), indent=2))
     return 0
 
@@ -150,6 +159,34 @@ def bench_label(args) -> dict:
             r["pybullet_vgn_estimate_seconds"] = est
             r["speedup_vs_pybullet_vgn"] = est / r["seconds"]
     return r
+
+
+def bench_reconstruct(args) -> dict:
+    """Median over ``--repeats`` replicas of one scene (after one untimed run that loads the model)."""
+    import statistics
+    import tempfile
+
+    from r2s2r import reconstruct
+    from r2s2r.cli.demo import shipped_scenes
+
+    scene = args.scene or os.path.join(shipped_scenes(), "test_0000.json")
+    model = reconstruct.occupancy_model(None, threads=1) if args.method == "convonet" else None
+    runs = []
+    for k in range(args.repeats + 1):
+        with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as cache:
+            r = reconstruct.reconstruct(scene, out, method=args.method, model=model, cache_dir=cache, metrics_points=0)
+        n = len(r["objects"])
+        if k > 0:
+            runs.append({"wall": r["seconds"] / n, **{s: v / n for s, v in r["stage_seconds"].items()}})
+    return {
+        "scene": scene,
+        "method": args.method,
+        "objects": n,
+        "repeats": args.repeats,
+        "seconds_per_object": {key: statistics.median(r[key] for r in runs) for key in runs[0]},
+        "wall_per_object_runs": [round(r["wall"], 3) for r in runs],
+        "load_average": os.getloadavg(),
+    }
 
 
 def bench_ray(args) -> dict:
