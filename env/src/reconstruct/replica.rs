@@ -83,86 +83,22 @@ pub fn reconstruct_scene(
     params: &ReconstructParams,
 ) -> Result<(Scene, ReplicaReport), ReconstructError> {
     let name = method.name().to_string();
-    let raw = ObjectCloudParams { voxel: 0.0, nb_neighbors: 0, std_ratio: 2.0 };
-    let mut clock = Instant::now();
-    let mut lap = move || {
-        let now = Instant::now();
-        let dt = (now - clock).as_secs_f64();
-        clock = now;
-        dt
-    };
-    let clouds = obs.object_clouds(scene.objects.len(), &raw)?;
     let mut report = ReplicaReport::default();
-    // The method runs here, one object at a time (it may hold a Python model); simplification
-    // and decomposition are pure Rust and run on a second thread, so object i is decomposed
-    // while object i + 1 is reconstructed. Each object's result depends on its mesh alone, so the
-    // replica is the same bytes as a sequential run.
+    // The method runs on this thread, one object at a time (it may hold a Python model);
+    // simplification and decomposition are pure Rust and run on a second one, so object i is
+    // decomposed while object i + 1 is reconstructed. Each object's result depends on its mesh
+    // alone, so the replica is the same bytes as a sequential run.
     let finished = std::thread::scope(|s| {
-        let (tx, rx) = std::sync::mpsc::channel::<(usize, TriMesh, Option<Point3>)>();
-        let worker = s.spawn(move || {
-            rx.into_iter().map(|(i, mesh_w, center)| finish_object(i, mesh_w, center, params)).collect::<Vec<_>>()
-        });
-        let shaped = (|| {
-            for (i, (src, cloud)) in scene.objects.iter().zip(&clouds).enumerate() {
-                report.cloud_points.push(cloud.len());
-                let mut note = |s: String| report.notes.push(format!("object {i} ({}): {s}", src.model.id));
-                if let ShapeMethod::GroundTruth = method {
-                    report.replica_index.push(Some(i));
-                    continue;
-                }
-                let verdict = check_cloud(&cloud.points, &params.check)?;
-                report.seconds.clouds += lap();
-                let points = match verdict {
-                    CloudVerdict::Skip(why) => {
-                        note(why);
-                        report.replica_index.push(None);
-                        continue;
-                    }
-                    CloudVerdict::Use { points, note: n } => {
-                        if let Some(n) = n {
-                            note(n);
-                        }
-                        points
-                    }
-                };
-                let (mesh_w, center) = match method {
-                    ShapeMethod::GroundTruth => unreachable!("handled above"),
-                    ShapeMethod::Hull => (convex_hull(&points)?, None),
-                    ShapeMethod::Retrieval(db) => match db.fit(src.category(), &points) {
-                        Some((mesh, _, _)) => (mesh, None),
-                        None => {
-                            note(format!("no {} in the retrieval database: used the convex hull", src.category()));
-                            (convex_hull(&points)?, None)
-                        }
-                    },
-                    ShapeMethod::Learned { model, .. } => {
-                        match reconstruct_object_mesh(&points, &mut **model, &params.mise) {
-                            Ok(r) => {
-                                report.evaluated += r.evaluated;
-                                (r.mesh, Some(r.normalization.center))
-                            }
-                            Err(e) => {
-                                note(format!("{e}: used the convex hull"));
-                                (convex_hull(&points)?, None)
-                            }
-                        }
-                    }
-                };
-                report.seconds.shape += lap();
-                report.replica_index.push(Some(i));
-                // The worker only stops early by panicking, which the join below re-raises.
-                let _ = tx.send((i, mesh_w, center));
-            }
-            Ok::<(), ReconstructError>(())
-        })();
+        let (tx, rx) = std::sync::mpsc::channel::<Shaped>();
+        let worker = s.spawn(move || rx.into_iter().map(|shaped| finish_object(shaped, params)).collect::<Vec<_>>());
+        let shaped = shape_objects(scene, obs, method, params, &mut report, &tx);
         drop(tx);
         let finished = worker.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
         shaped.map(|()| finished)
     })?;
     let mut finished = finished.into_iter();
     let mut objects = Vec::new();
-    for (i, slot) in report.replica_index.iter_mut().enumerate() {
-        let src = &scene.objects[i];
+    for (src, slot) in scene.objects.iter().zip(report.replica_index.iter_mut()) {
         if slot.is_none() {
             continue;
         }
@@ -171,8 +107,7 @@ pub fn reconstruct_scene(
             objects.push(src.clone());
             continue;
         }
-        let done = finished.next().expect("one finished object per reconstructed one")?;
-        debug_assert_eq!(done.index, i);
+        let done = finished.next().expect("one finished object per shaped one")?;
         report.seconds.shape += done.simplify_seconds;
         report.seconds.decompose += done.decompose_seconds;
         let mesh = done.mesh;
@@ -199,9 +134,86 @@ pub fn reconstruct_scene(
     Ok((replica, report))
 }
 
+/// One object's world-frame mesh from its method, and the centre to store it around (`T_WO`'s
+/// translation for a learned method; `None`: its box's centre).
+struct Shaped {
+    mesh_w: TriMesh,
+    center: Option<Point3>,
+}
+
+/// The first half of Algorithm 1 for every object: its cloud, the bad-input rules and the
+/// method's mesh, sent to `tx` in object order. Fills the report's clouds, notes, replica slots
+/// (`Some` for every object kept, renumbered by the caller), queries and clouds/shape seconds.
+fn shape_objects(
+    scene: &Scene,
+    obs: &Observation,
+    method: &mut ShapeMethod<'_>,
+    params: &ReconstructParams,
+    report: &mut ReplicaReport,
+    tx: &std::sync::mpsc::Sender<Shaped>,
+) -> Result<(), ReconstructError> {
+    let mut clock = Instant::now();
+    let mut lap = move || {
+        let now = Instant::now();
+        let dt = (now - clock).as_secs_f64();
+        clock = now;
+        dt
+    };
+    let raw = ObjectCloudParams { voxel: 0.0, nb_neighbors: 0, std_ratio: 2.0 };
+    let clouds = obs.object_clouds(scene.objects.len(), &raw)?;
+    for (i, (src, cloud)) in scene.objects.iter().zip(&clouds).enumerate() {
+        report.cloud_points.push(cloud.len());
+        let mut note = |s: String| report.notes.push(format!("object {i} ({}): {s}", src.model.id));
+        if let ShapeMethod::GroundTruth = method {
+            report.replica_index.push(Some(i));
+            continue;
+        }
+        let verdict = check_cloud(&cloud.points, &params.check)?;
+        report.seconds.clouds += lap();
+        let points = match verdict {
+            CloudVerdict::Skip(why) => {
+                note(why);
+                report.replica_index.push(None);
+                continue;
+            }
+            CloudVerdict::Use { points, note: n } => {
+                if let Some(n) = n {
+                    note(n);
+                }
+                points
+            }
+        };
+        let (mesh_w, center) = match method {
+            ShapeMethod::GroundTruth => unreachable!("handled above"),
+            ShapeMethod::Hull => (convex_hull(&points)?, None),
+            ShapeMethod::Retrieval(db) => match db.fit(src.category(), &points) {
+                Some((mesh, _, _)) => (mesh, None),
+                None => {
+                    note(format!("no {} in the retrieval database: used the convex hull", src.category()));
+                    (convex_hull(&points)?, None)
+                }
+            },
+            ShapeMethod::Learned { model, .. } => match reconstruct_object_mesh(&points, &mut **model, &params.mise) {
+                Ok(r) => {
+                    report.evaluated += r.evaluated;
+                    (r.mesh, Some(r.normalization.center))
+                }
+                Err(e) => {
+                    note(format!("{e}: used the convex hull"));
+                    (convex_hull(&points)?, None)
+                }
+            },
+        };
+        report.seconds.shape += lap();
+        report.replica_index.push(Some(i));
+        // A closed channel means the worker panicked; the caller's join re-raises that.
+        let _ = tx.send(Shaped { mesh_w, center });
+    }
+    Ok(())
+}
+
 /// One object's mesh after simplification and decomposition, centred on `center`.
 struct FinishedObject {
-    index: usize,
     mesh: TriMesh,
     center: Point3,
     parts: Vec<TriMesh>,
@@ -212,9 +224,7 @@ struct FinishedObject {
 /// Simplifies a world-frame mesh to the face budget, recentres it (on `center`, or its box's
 /// centre) and convex-decomposes it.
 fn finish_object(
-    index: usize,
-    mesh_w: TriMesh,
-    center: Option<Point3>,
+    Shaped { mesh_w, center }: Shaped,
     params: &ReconstructParams,
 ) -> Result<FinishedObject, ReconstructError> {
     let t0 = Instant::now();
@@ -240,7 +250,7 @@ fn finish_object(
         None => convex_decompose(&mesh, &params.decomposition),
     };
     let decompose_seconds = t0.elapsed().as_secs_f64() - simplify_seconds;
-    Ok(FinishedObject { index, mesh, center, parts, simplify_seconds, decompose_seconds })
+    Ok(FinishedObject { mesh, center, parts, simplify_seconds, decompose_seconds })
 }
 
 /// The outward convex hull of `points`, the geometric baseline.
