@@ -26,10 +26,20 @@ class Size:
     grasps_per_object: int
     #: Training-set sizes of the generalization experiment (replicas of other scenes).
     train_sizes: list[int] = field(default_factory=list)
+    #: "quick" or "full", as the reports name it.
+    name: str = "full"
 
 
 QUICK = Size(
-    scenes=1, seeds=1, candidates=96, trials=3, cgn_steps=10, vgn_steps=6, grasps_per_object=1, train_sizes=[1, 2]
+    scenes=1,
+    seeds=1,
+    candidates=96,
+    trials=3,
+    cgn_steps=10,
+    vgn_steps=6,
+    grasps_per_object=1,
+    train_sizes=[1, 2],
+    name="quick",
 )
 #: The documented setting: 5 scenes x 3 evaluation seeds, on the demo's labels and training
 #: schedule. On two CPU cores one VGN step at batch 32 takes about 2.4 s and one CGN step 0.6 s,
@@ -106,6 +116,11 @@ class Context:
 def context(name: str, args) -> Context:
     """The context of an ``r2s2r experiment NAME`` invocation."""
     size = QUICK if args.quick else FULL
+    count = getattr(args, "count", None)
+    if count is not None:
+        if count < 1:
+            raise ValueError(f"--count: {count}, expected at least 1 scene")
+        size = replace(size, scenes=count)
     scenes = args.scenes
     ids = sorted(os.path.splitext(f)[0] for f in os.listdir(scenes) if f.endswith(".json"))
     if not ids:
@@ -161,8 +176,7 @@ def finish(ctx: Context, rows: list[dict], keys: list[str], table, notes: list[s
     write_csv(os.path.join(ctx.out, f"{ctx.name}_attempts.csv"), rows)
     agg = aggregate(rows, keys)
     write_csv(os.path.join(ctx.out, f"{ctx.name}.csv"), agg)
-    size = "quick" if ctx.size is QUICK else "full"
-    md = [f"# Experiment `{ctx.name}` ({size})", "", table(agg), ""]
+    md = [f"# Experiment `{ctx.name}` ({ctx.size.name})", "", table(agg), ""]
     md += [
         f"Scenes: {', '.join(sorted({r['scene'] for r in rows}))} of `{ctx.scenes}`; "
         f"{ctx.size.seeds} evaluation seed(s); mean (std) over episodes (scene x seed). "

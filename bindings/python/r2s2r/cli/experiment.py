@@ -44,6 +44,13 @@ def add_parser(sub) -> None:
             default=None,
             help="test scenes (default: the shipped scenes/default; generalization at full size generates 30)",
         )
+        g.add_argument(
+            "--count",
+            type=int,
+            default=None,
+            metavar="N",
+            help="test scenes to use, the first N in name order (default: 1 with --quick, else 5)",
+        )
         g.add_argument("--work", default=None, help="stage cache shared between runs (default OUT/work)")
         g.add_argument("--seed", type=int, default=0, help="seed of every stage (default 0)")
         g.add_argument("--ray", default=None, metavar="local|auto|ADDRESS", help="label on Ray (same results)")
