@@ -62,8 +62,9 @@ def run(ctx: Context) -> list[dict]:
         [
             "One network per scene, trained on that scene's labels only (the paper overfits per scene).",
             "`labels, no network` executes the labelled candidates, best mean success first, in the original scene.",
-            "The paper's retrieval baseline uses RGB-D trajectories and a learned retrieval; ours retrieves the "
-            "nearest train-split object by shape descriptors of the observed cloud (reconstruction issue).",
+            "The paper's retrieval baseline reconstructs from RGB-D trajectories; ours fits every train-split mesh "
+            "of the object's category to its observed cloud (24 rotations, then scale, yaw and planar shift) and "
+            "keeps the one of least RMS point-to-mesh distance.",
         ],
     )
     groups = {m: {n: cell(agg, method=m, network=n) for n in ("cgn", "vgn", "labels")} for m in METHODS}
