@@ -64,21 +64,23 @@ GRASPING = {
         "CGN and VGN trained on ground truth, ConvONet and retrieval replicas (Tables I, II)",
         "For each test scene and each of gt, convonet and retrieval: build the replica, label it, train CGN and "
         "VGN on its labels (one model per scene), and score each in the original scene. Also executes the "
-        "labels themselves. Full: 5 scenes x 3 seeds, 1000 candidates x 5 trials, about 3 h on 2 cores.",
+        "labels themselves. Full: 5 scenes x 3 seeds, 600 candidates x 5 trials, CGN 300 and VGN 150 steps; about "
+        "17 min per scene on 2 cores (measured with --count 3: 50 min).",
     ),
     "labelling": (
         "mean-success labels against one-trial labels (Table IV)",
         "CGN trained on ConvONet-replica labels from K=5 trials (positive at mean >= 0.7) and from one trial. "
-        "Full: about 1 h on 2 cores.",
+        "Full: 9 min on 2 cores for 3 scenes after baselines (which trains the 5-trial arm), about 15 min for 5.",
     ),
     "vgn-negatives": (
         "VGN with and without negatives for unannotated voxels (Table V)",
         "VGN trained on ground-truth-scene labels with the all-voxel loss (unannotated voxels negative) and "
-        "with the sparse loss. Full: about 40 min on 2 cores.",
+        "with the sparse loss. Full: 14 min on 2 cores for 3 scenes after baselines, about 25 min for 5.",
     ),
     "categories": (
         "success per object category, VGN on ConvONet replicas (Table III)",
-        "VGN trained per scene on ConvONet-replica labels, success split by category. Full: about 40 min.",
+        "VGN trained per scene on ConvONet-replica labels, success split by category. Full: 1 min after baselines "
+        "(its VGN models are the same), about 25 min alone.",
     ),
     "generalization": (
         "CGN trained on 5, 10, 20, 29 held-out replicas, and rearranged scenes (Fig. 6)",
@@ -88,7 +90,7 @@ GRASPING = {
     "gripper-transfer": (
         "Panda labels against xArm labels, both executed with the xArm (Table VI)",
         "CGN trained on ConvONet-replica labels made with the Panda hand and with the xArm gripper, both "
-        "scored with the xArm gripper. Full: about 1 h on 2 cores.",
+        "scored with the xArm gripper. Full: 9 min on 2 cores for 3 scenes after baselines, about 15 min for 5.",
     ),
 }
 
@@ -215,8 +217,11 @@ def run_reconstruction(args) -> int:
         med = [sorted(col)[len(col) // 2] for col in zip(*v)]
         md += f"| {m} | " + " | ".join(f"{x:.3f}" for x in med) + " |\n"
     md += (
-        "\nshape: the method's world-frame mesh (for convonet: encoding, MISE, isosurface, placement); "
-        "decomposition: VHACD, after simplification to its face budget.\n"
+        "\ns/object: the replica's wall time over its objects. The stages are each one's own seconds: "
+        "clouds, then shape (the method's world-frame mesh; for convonet encoding, MISE, isosurface and "
+        "placement) and simplification to the replica's face budget, then decomposition (VHACD). "
+        "Simplification and decomposition run on a second thread beside the next object's shape, so the "
+        "stages add up to more than s/object.\n"
     )
     if notes:
         md += "\n## Notes\n\n" + "".join(f"- {n}\n" for n in notes)
