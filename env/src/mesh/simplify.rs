@@ -130,12 +130,12 @@ impl Decimator {
         }
     }
 
-    /// The collapse of edge `(u, v)` at its current cost, unless an end is frozen.
-    fn candidate(&self, u: u32, v: u32) -> Option<Collapse> {
+    /// The current cost of collapsing edge `(u, v)`, or NaN when an end is frozen.
+    fn cost(&self, u: u32, v: u32) -> f32 {
         if self.boundary[u as usize] || self.boundary[v as usize] {
-            return None;
+            return f32::NAN;
         }
-        Some(Collapse { cost: self.target(u, v).0 as f32, u, v })
+        self.target(u, v).0 as f32
     }
 
     /// The least-error position for the vertex that replaces edge `(u, v)`, and its error.
@@ -263,7 +263,7 @@ impl Decimator {
                 .filter(|(_, u, v)| u < v)
                 .filter_map(|(slot, u, v)| {
                     if moved[u as usize] || moved[v as usize] {
-                        cost[slot] = self.candidate(u, v).map_or(f32::NAN, |c| c.cost);
+                        cost[slot] = self.cost(u, v);
                     }
                     (!cost[slot].is_nan()).then_some(Collapse { cost: cost[slot], u, v })
                 })

@@ -29,7 +29,9 @@ def add_parser(sub) -> None:
         "observation, clouds, shape and VHACD with an empty decomposition cache each time; wall seconds per object "
         "(decomposition overlaps the next object's shape on a second thread) and each stage's own seconds",
     )
-    p.add_argument("--repeats", type=int, default=5, help="objects, env: timed repetitions (default 5)")
+    p.add_argument(
+        "--repeats", type=int, default=5, help="objects, env, ray, reconstruct: timed repetitions (default 5)"
+    )
     p.add_argument("--seed", type=int, default=0, help="objects: seed (default 0)")
     p.add_argument("--trials", type=int, default=20, help="can-grasp: timed trials per variant (default 20)")
     p.add_argument("--warmup", type=int, default=3, help="can-grasp, sensing: untimed repetitions first (default 3)")
@@ -172,7 +174,8 @@ def bench_reconstruct(args) -> dict:
     scene = args.scene or os.path.join(shipped_scenes(), "test_0000.json")
     model = reconstruct.occupancy_model(None, threads=1) if args.method == "convonet" else None
     runs = []
-    for k in range(args.repeats + 1):
+    repeats = max(1, args.repeats)
+    for k in range(repeats + 1):
         with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as cache:
             r = reconstruct.reconstruct(scene, out, method=args.method, model=model, cache_dir=cache, metrics_points=0)
         n = len(r["objects"])
@@ -182,7 +185,7 @@ def bench_reconstruct(args) -> dict:
         "scene": scene,
         "method": args.method,
         "objects": n,
-        "repeats": args.repeats,
+        "repeats": repeats,
         "seconds_per_object": {key: statistics.median(r[key] for r in runs) for key in runs[0]},
         "wall_per_object_runs": [round(r["wall"], 3) for r in runs],
         "load_average": os.getloadavg(),
