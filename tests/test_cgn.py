@@ -169,44 +169,92 @@ def test_predict_observation_skips_table_and_background(tmp_path):
 # The executed overfit needs dense supervision: with the 200-candidate labels and 2048 input points
 # only 2-3 predicted points per step are positive and the approach stays 30-100 deg off (executed
 # 0.22); 800 candidates and 4096 points (1024 predicted) give ~20 per step. Measured on test_0000:
-# 150 steps 0.19; at 2048 points 400 steps 0.39, 600 steps 0.42; at 4096 points 250 steps 0.72, 400 0.69.
+# 150 steps 0.19; at 2048 points 400 steps 0.39, 600 steps 0.42; at 4096 points 250 steps 0.72, 400 0.69
+# (those with the contacts before the grasp-scale fix; now 250 steps 0.62, 600 steps 0.63-0.73).
 DENSE = CGNConfig(input_points=4096, npoint=(1024, 256, 64), nsample=((8, 16, 32),) * 3)
 DENSE_STEPS = 250
+# One input subsample moves the executed rate by up to 0.15 (test_0000: 0.53-0.70), so rates are
+# means over three.
+SUBSAMPLES = (1, 2, 3)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="passed (0.72 vs chance 0.525) until contacts were recomputed at grasp scale; with fresh "
-    "contacts the labelled candidates succeed 80% of the time, so beating chance by the margin needs "
-    "0.95, and the fitted model's top grasps execute 0.61 (12 of 36 trials collide on approach, and "
-    "two objects get the narrowest width bin); open, see issue 8",
-)
-def test_overfit_grasps_beat_chance_when_executed(dense_labels, tmp_path, execute_top):
-    """The fitted model's top 2 grasps per object, predicted from the label file's own cloud,
-    through the planner's collision filter as evaluate runs CGN, and executed in rapier (3
-    planner-noise seeds each), succeed more often than a labelled candidate drawn uniformly at
-    random, whose success rate is the file's mean of ``mean_success`` (each candidate's trials ran
-    through the same simulator and noise). A random network must not pass.
-    """
+@pytest.fixture(scope="module")
+def dense_fit(dense_labels, tmp_path_factory) -> str:
+    """The checkpoint of a DENSE network fitted to ``dense_labels`` for DENSE_STEPS steps."""
+    out = tmp_path_factory.mktemp("cgn_dense") / "cgn.pt"
+    train(TrainArgs(labels=[dense_labels], out=os.fspath(out), steps=DENSE_STEPS, lr=3e-3, config=DENSE))
+    return os.fspath(out)
+
+
+@pytest.fixture(scope="module")
+def executed(dense_labels, execute_top):
+    """A function that runs a prediction maker (input subsample seed -> prediction) through
+    evaluate's collision filter for CGN and returns the mean executed success over SUBSAMPLES of
+    ``pick`` (``execute_top`` or a variant of it) on the top 2 grasps per object."""
     from r2s2r.sensing import voxel_down_sample
     from r2s2r.sim import cloud_collisions
 
     data = load_labels(dense_labels)
-    chance = float(np.mean(data["mean_success"]))
-    margin = 0.15  # about one standard error of a rate over 12 grasps
     # evaluate.drop_colliding's settings: 4 mm voxels, 5 points inside the gripper make a collision.
     cloud = voxel_down_sample(data["cloud_points"].astype(np.float64), 0.004)["points"]
 
-    def rate(net):
-        g = predict(net, data["cloud_points"], data["cloud_ids"], max_grasps=2048, seed=1)
-        hit = cloud_collisions("panda", g["poses"], g["widths"], cloud, 5)
-        return float(execute_top({k: v[~hit] for k, v in g.items()}).mean())
+    def run(make, pick=execute_top, subsamples=SUBSAMPLES) -> float:
+        rates = []
+        for seed in subsamples:
+            g = make(seed)
+            hit = cloud_collisions("panda", g["poses"], g["widths"], cloud, 5)
+            rates.append(float(pick({k: v[~hit] for k, v in g.items()}).mean()))
+        return float(np.mean(rates))
 
-    out = tmp_path / "cgn.pt"
-    train(TrainArgs(labels=[dense_labels], out=os.fspath(out), steps=DENSE_STEPS, lr=3e-3, config=DENSE))
+    return run
+
+
+def network_grasps(net, data):
+    """Prediction maker of ``executed`` for a network on the label file's own cloud."""
+    return lambda seed: predict(net, data["cloud_points"], data["cloud_ids"], max_grasps=2048, seed=seed)
+
+
+def test_overfit_grasps_beat_chance_when_executed(dense_fit, dense_labels, executed, execute_top, execute_random):
+    """The fitted model's top 2 grasps per object, predicted from the label file's own cloud,
+    through the planner's collision filter as evaluate runs CGN, and executed in rapier (3
+    planner-noise seeds each), succeed more often than chance: than the same network with random
+    weights through the same pipeline, and than 2 of the fitted model's own grasps per object drawn
+    at random instead of by its score.
+    """
+    data = load_labels(dense_labels)
     torch.manual_seed(0)
-    untrained = rate(ContactGraspNet(DENSE).eval())
-    trained = rate(load(out))
-    print(f"executed success: trained {trained:.3f}, untrained {untrained:.3f}, chance {chance:.3f}")
-    assert untrained < chance + margin, (untrained, chance)
-    assert trained >= chance + margin, (trained, untrained, chance)
+    untrained = executed(network_grasps(ContactGraspNet(DENSE).eval(), data))
+    fitted = network_grasps(load(dense_fit), data)
+    trained = executed(fitted)
+    shuffled = executed(fitted, lambda g: execute_random(g, execute_top))
+    print(f"executed success: trained {trained:.3f}, its grasps at random {shuffled:.3f}, untrained {untrained:.3f}")
+    # Measured: trained 0.62, at random 0.43, untrained 0.06 (60 trials per subsample).
+    assert trained >= untrained + 0.3, (trained, untrained)
+    assert trained >= shuffled + 0.15, (trained, shuffled)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: trained 0.62 vs the sampler's 0.745 and the labels' best 0.88 (bar 0.81); a third "
+    "of the fitted grasps are in collision at the planned pose with geometry the 6-view cloud does not "
+    "show, which the sampler checked exactly; open, see issue 8",
+)
+def test_overfit_grasps_beat_the_label_sampler_when_executed(
+    dense_fit, dense_labels, executed, as_prediction, execute_top
+):
+    """The fitted model's top 2 grasps per object (as in the test above) succeed more often than a
+    labelled candidate drawn uniformly at random, whose success rate is the file's mean of
+    ``mean_success``, by at least half the gap to the labels' own best 2 candidates per object
+    executed the same way (the most a network fitted to these labels can reproduce).
+
+    The sampler is a strong baseline: it drew antipodal grasps on the true surface and kept only
+    those the true geometry left collision-free, where the network sees a noisy 6-view cloud.
+    """
+    data = load_labels(dense_labels)
+    chance = float(np.mean(data["mean_success"]))
+    oracle = executed(lambda seed: as_prediction(dense_labels), subsamples=(0,))
+    assert oracle > chance + 0.05, (oracle, chance)  # else the comparison says nothing
+    bar = chance + 0.5 * (oracle - chance)
+    trained = executed(network_grasps(load(dense_fit), data))
+    print(f"executed success: trained {trained:.3f}, sampler {chance:.3f}, labels' best {oracle:.3f}, bar {bar:.3f}")
+    assert trained >= bar, (trained, bar, chance, oracle)

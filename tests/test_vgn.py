@@ -194,9 +194,8 @@ def test_overfit_loss_drops_and_top_grasps_land_on_positives(overfit, small_labe
     """The fitted model's best grasp per object lies on (or next to) a positive annotation far more
     often than a voxel drawn at random from the same surface mask would.
 
-    Executing those grasps in physics does not beat the file's chance rate at this training size
-    (see agents/README.md: the 7.5 mm voxel grid alone drops its own positives to ~62% success), so
-    the physics comparison is a measurement in the report, not a test.
+    The physics side is tested below: the executed grasps against chance, and (expected to fail)
+    against the label sampler.
     """
     from agents.vgn.inference import dilate
 
@@ -242,39 +241,68 @@ def test_predict_observation_gives_grasps_on_the_observed_objects(overfit, tmp_p
         assert np.all(np.abs(tcp - centre) <= 0.15 + 1e-9)  # inside that object's 30 cm grid
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured 0.17 executed vs chance 0.525 (untrained 0.0) with nearest-object attribution and "
-    "closing-axis centring (0.06 without): most failures are collisions on approach and wide grasps; "
-    "width bias started at 6 voxels 0.19; VGN-style labels (400 x 3, chance 0.39, all 8 cm wide) 0.08, "
-    "the quality map does not fit them in 100 steps; dense labels (800 x 3) fit it (top scores 0.8-0.95) "
-    "but execute 0.22 (0.31 through evaluate's collision filter): near-full-width grasps collide on "
-    "approach; open, see issue 8",
-)
-def test_overfit_grasps_beat_chance_when_executed(overfit, small_labels, execute_top):
-    """The fitted model's top 2 grasps per object, predicted from the label file's own grids and
-    executed in rapier (3 planner-noise seeds each), succeed more often than a labelled candidate
-    drawn uniformly at random, whose success rate is the file's mean of ``mean_success`` (each
-    candidate's trials ran through the same simulator and noise). A random network must not pass.
-    """
+@pytest.fixture(scope="module")
+def vgn_executed(small_labels, execute_top):
+    """A function that returns the executed success of ``pick`` (``execute_top`` or a variant of
+    it) on the top 2 grasps per object of a network's prediction from the label file's own grids."""
     d = read_label_file(small_labels)
     ids = np.arange(1, len(d["grids"]) + 1)  # instance ids, as evaluate ranks them
-    chance = float(np.mean(d["mean_success"]))
-    margin = 0.15  # about one standard error of a rate over 12 grasps
     raw = load_labels(small_labels)
-    cloud, cloud_ids = raw["cloud_points"], raw["cloud_ids"]
 
-    def rate(net):
+    def run(net, pick=execute_top) -> float:
         # The label file's cloud attributes each grasp to the object nearest its TCP and centres
         # the TCP between the fingers, as predict_observation does with the observed cloud.
         out = predict(
-            net, d["grids"], d["origins"], d["voxel_size"], ids, max_grasps=10_000, points=cloud, point_ids=cloud_ids
+            net,
+            d["grids"],
+            d["origins"],
+            d["voxel_size"],
+            ids,
+            max_grasps=10_000,
+            points=raw["cloud_points"],
+            point_ids=raw["cloud_ids"],
         )
-        return float(execute_top(out).mean())
+        return float(pick(out).mean())
 
+    return run
+
+
+def test_overfit_grasps_beat_chance_when_executed(overfit, vgn_executed, execute_top, execute_random):
+    """The fitted model's top 2 grasps per object, predicted from the label file's own grids and
+    executed in rapier (3 planner-noise seeds each), succeed more often than chance: than the same
+    network with random weights, and than 2 of the fitted model's own grasps per object drawn at
+    random (three draws) instead of by its quality.
+    """
     torch.manual_seed(0)
-    untrained = rate(VGN(SMALL).eval())
-    trained = rate(load(overfit["out"]))
-    print(f"executed success: trained {trained:.3f}, untrained {untrained:.3f}, chance {chance:.3f}")
-    assert untrained < chance + margin, (untrained, chance)
-    assert trained >= chance + margin, (trained, untrained, chance)
+    untrained = vgn_executed(VGN(SMALL).eval())
+    net = load(overfit["out"])
+    trained = vgn_executed(net)
+    shuffled = np.mean([vgn_executed(net, lambda g, s=s: execute_random(g, execute_top, seed=s)) for s in range(3)])
+    print(f"executed success: trained {trained:.3f}, its grasps at random {shuffled:.3f}, untrained {untrained:.3f}")
+    # Measured: trained 0.40, at random 0.07, untrained 0.0 (it keeps no grasp).
+    assert trained >= untrained + 0.3, (trained, untrained)
+    assert trained >= shuffled + 0.15, (trained, shuffled)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: trained 0.40 vs the sampler's 0.76 and the labels' best 0.88 (bar 0.82); 480 steps "
+    "0.30. Most failures are collisions at the planned pose: the 7.5 mm grid puts TCPs up to 3.75 mm "
+    "off, and the labels' widest grasps (7-8 cm on bottles and cans) leave under 1 mm per finger in "
+    "the 8 cm opening; open, see issue 8",
+)
+def test_overfit_grasps_beat_the_label_sampler_when_executed(
+    overfit, small_labels, vgn_executed, as_prediction, execute_top
+):
+    """The fitted model's top 2 grasps per object (as in the test above) succeed more often than a
+    labelled candidate drawn uniformly at random, whose success rate is the file's mean of
+    ``mean_success``, by at least half the gap to the labels' own best 2 candidates per object
+    executed the same way (the most a network fitted to these labels can reproduce).
+    """
+    chance = float(np.mean(read_label_file(small_labels)["mean_success"]))
+    oracle = float(execute_top(as_prediction(small_labels)).mean())
+    assert oracle > chance + 0.05, (oracle, chance)  # else the comparison says nothing
+    bar = chance + 0.5 * (oracle - chance)
+    trained = vgn_executed(load(overfit["out"]))
+    print(f"executed success: trained {trained:.3f}, sampler {chance:.3f}, labels' best {oracle:.3f}, bar {bar:.3f}")
+    assert trained >= bar, (trained, bar, chance, oracle)

@@ -87,8 +87,13 @@ def predict(
     idx = out["idx"][0].numpy()
     src = sel[idx]  # indices into the caller's cloud
     score = torch.sigmoid(out["score_logits"][0]).double().numpy()
+    # The network's float32 Gram-Schmidt leaves frames ~1e-6 off orthonormal, which the simulator
+    # rejects; redoing it in float64 gives exact rotations.
     a = out["approach"][0].double().numpy()
+    a /= np.linalg.norm(a, axis=1, keepdims=True)
     b = out["baseline"][0].double().numpy()
+    b -= (b * a).sum(1, keepdims=True) * a
+    b /= np.linalg.norm(b, axis=1, keepdims=True)
     width = cfg.bin_centres().double().numpy()[out["width_logits"][0].argmax(-1).numpy()]
     width = np.clip(width, 0.0, cfg.max_width)
     ids = seg[src] if seg is not None else np.zeros(len(src), dtype=np.int64)
