@@ -47,6 +47,11 @@ class EvalArgs:
     collision_filter: bool = False
     #: Observed points inside the gripper that make a collision (tolerates sensor noise).
     collision_points: int = 5
+    #: VGN's evaluation protocol (``allow_contact=True``): only a gripper in collision at the
+    #: pre-grasp pose fails, and contacts on the way in are left to the physics. False (default,
+    #: the labeller's rule) also fails a grasp whose open gripper intersects the scene at the
+    #: grasp pose; the tables of the README were measured so.
+    allow_contact: bool = False
     progress: bool = True
 
 
@@ -109,6 +114,7 @@ def evaluate(policy: Policy, args: EvalArgs, predictions: dict | None = None) ->
         noise=args.noise,
         planner_noise=args.planner_noise,
         target="any",
+        grasp_config={"allow_contact": True} if args.allow_contact else None,
     )
     rows: list[dict] = []
     episodes = [(sid, s) for sid in ids for s in args.seeds]

@@ -83,26 +83,6 @@ def execute_top():
 
 
 @pytest.fixture(scope="session")
-def as_prediction():
-    """A function that turns a label file into a prediction of its own candidates, scored by their
-    mean success: ranked as ``execute_top`` ranks, its top grasps are the labels' best, the
-    oracle that a network fitted to those labels could at most reproduce."""
-    import numpy as np
-    from r2s2r.label import load_labels
-
-    def run(label_file: str) -> dict:
-        d = load_labels(label_file)
-        return {
-            "poses": np.asarray(d["poses"], dtype=np.float64),
-            "widths": np.asarray(d["widths"], dtype=np.float64),
-            "scores": np.asarray(d["mean_success"], dtype=np.float64),
-            "object_ids": np.asarray(d["object_ids"]).astype(np.int64) + 1,
-        }
-
-    return run
-
-
-@pytest.fixture(scope="session")
 def execute_random():
     """A function like ``execute_top`` that executes grasps drawn uniformly at random (seeded) from
     each object's grasps of a prediction instead of its best: what the prediction's scores are

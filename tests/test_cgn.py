@@ -15,6 +15,7 @@ from agents.cgn.inference import load, predict, predict_observation
 from agents.cgn.loss import LossConfig, cgn_loss
 from agents.cgn.model import CGNConfig, ContactGraspNet
 from agents.cgn.train import TrainArgs, at_predictions, make_batch, train
+from agents.pipeline import labels_policy
 
 SCENE = os.path.join(os.path.dirname(__file__), "..", "scenes", "default", "test_0000.json")
 TINY = CGNConfig(input_points=512, npoint=(128, 32, 8), nsample=((8, 8, 16),) * 3)
@@ -239,9 +240,7 @@ def test_overfit_grasps_beat_chance_when_executed(dense_fit, dense_labels, execu
     "of the fitted grasps are in collision at the planned pose with geometry the 6-view cloud does not "
     "show, which the sampler checked exactly; open, see issue 8",
 )
-def test_overfit_grasps_beat_the_label_sampler_when_executed(
-    dense_fit, dense_labels, executed, as_prediction, execute_top
-):
+def test_overfit_grasps_beat_the_label_sampler_when_executed(dense_fit, dense_labels, executed, execute_top):
     """The fitted model's top 2 grasps per object (as in the test above) succeed more often than a
     labelled candidate drawn uniformly at random, whose success rate is the file's mean of
     ``mean_success``, by at least half the gap to the labels' own best 2 candidates per object
@@ -252,7 +251,7 @@ def test_overfit_grasps_beat_the_label_sampler_when_executed(
     """
     data = load_labels(dense_labels)
     chance = float(np.mean(data["mean_success"]))
-    oracle = executed(lambda seed: as_prediction(dense_labels), subsamples=(0,))
+    oracle = executed(lambda seed: labels_policy(dense_labels)(None), subsamples=(0,))
     assert oracle > chance + 0.05, (oracle, chance)  # else the comparison says nothing
     bar = chance + 0.5 * (oracle - chance)
     trained = executed(network_grasps(load(dense_fit), data))

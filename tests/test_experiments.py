@@ -46,3 +46,14 @@ def test_a_scene_count_below_one_is_one_clear_error(tmp_path):
     assert p.returncode != 0
     assert "--count: 0, expected at least 1 scene" in p.stderr
     assert "Traceback" not in p.stderr
+
+
+def test_allow_contact_evaluates_by_vgns_protocol_and_says_so(work, tmp_path):
+    # The models are the cached ones of the run above; only the evaluation differs.
+    out = tmp_path / "categories"
+    p = r2s2r("experiment", "categories", "--quick", "--allow-contact", "--work", work, "--out", str(out))
+    assert "VGN's evaluation protocol" in p.stdout
+    with open(out / "categories_attempts.csv") as f:
+        reasons = {r["failure_reason"] for r in csv.DictReader(f)}
+    # At the pre-grasp pose only: nothing fails for the open gripper meeting the scene at the grasp.
+    assert reasons  # the attempts were made

@@ -11,6 +11,7 @@ import torch
 import torch.nn.functional as F
 from r2s2r.label import load_labels
 
+from agents.pipeline import labels_policy
 from agents.vgn import (
     VGN,
     TrainArgs,
@@ -291,16 +292,14 @@ def test_overfit_grasps_beat_chance_when_executed(overfit, vgn_executed, execute
     "off, and the labels' widest grasps (7-8 cm on bottles and cans) leave under 1 mm per finger in "
     "the 8 cm opening; open, see issue 8",
 )
-def test_overfit_grasps_beat_the_label_sampler_when_executed(
-    overfit, small_labels, vgn_executed, as_prediction, execute_top
-):
+def test_overfit_grasps_beat_the_label_sampler_when_executed(overfit, small_labels, vgn_executed, execute_top):
     """The fitted model's top 2 grasps per object (as in the test above) succeed more often than a
     labelled candidate drawn uniformly at random, whose success rate is the file's mean of
     ``mean_success``, by at least half the gap to the labels' own best 2 candidates per object
     executed the same way (the most a network fitted to these labels can reproduce).
     """
     chance = float(np.mean(read_label_file(small_labels)["mean_success"]))
-    oracle = float(execute_top(as_prediction(small_labels)).mean())
+    oracle = float(execute_top(labels_policy(small_labels)(None)).mean())
     assert oracle > chance + 0.05, (oracle, chance)  # else the comparison says nothing
     bar = chance + 0.5 * (oracle - chance)
     trained = vgn_executed(load(overfit["out"]))

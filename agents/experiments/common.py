@@ -68,6 +68,8 @@ class Context:
     work: pipeline.Work
     seed: int = 0
     scene_ids: list[str] = field(default_factory=list)
+    #: Evaluate under VGN's evaluation protocol (``EvalArgs.allow_contact``).
+    allow_contact: bool = False
     started: float = field(default_factory=time.perf_counter)
 
     def scene(self, sid: str) -> str:
@@ -95,6 +97,7 @@ class Context:
             gripper=gripper,
             seeds=[self.seed + k for k in range(self.size.seeds)],
             grasps_per_object=self.size.grasps_per_object,
+            allow_contact=self.allow_contact,
             progress=False,
         )
 
@@ -127,7 +130,8 @@ def context(name: str, args) -> Context:
         raise FileNotFoundError(f"--scenes: {scenes} holds no scene .json files")
     os.makedirs(args.out, exist_ok=True)
     work = pipeline.Work(args.work or os.path.join(args.out, "work"), progress=False, ray=getattr(args, "ray", None))
-    return Context(name, size, scenes, args.out, work, seed=args.seed, scene_ids=ids)
+    allow = bool(getattr(args, "allow_contact", False))
+    return Context(name, size, scenes, args.out, work, seed=args.seed, scene_ids=ids, allow_contact=allow)
 
 
 def train_and_evaluate(
@@ -182,7 +186,8 @@ def finish(ctx: Context, rows: list[dict], keys: list[str], table, notes: list[s
         f"{ctx.size.seeds} evaluation seed(s); mean (std) over episodes (scene x seed). "
         f"Labels: {ctx.size.candidates} candidates x {ctx.size.trials} trials; "
         f"CGN {ctx.size.cgn_steps} and VGN {ctx.size.vgn_steps} training steps. "
-        f"Wall time {time.perf_counter() - ctx.started:.0f} s.",
+        + ("Contacts on the approach left to the physics (VGN's evaluation protocol). " if ctx.allow_contact else "")
+        + f"Wall time {time.perf_counter() - ctx.started:.0f} s.",
         "",
     ]
     md += [f"- {n}" for n in notes]

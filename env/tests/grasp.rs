@@ -202,6 +202,25 @@ fn fingers_into_the_table_fail_with_collision() {
 }
 
 #[test]
+fn allow_contact_leaves_a_tight_grasp_to_the_physics() {
+    let scene = clutter_scene(can_model("can_t", 0.03, 0.12));
+    // Opened to 5.8 cm over a 6 cm can, 1 cm below its top, the fingers overlap it by 1 mm.
+    let tight = top_down(0.0, 0.0, 0.11, 0.058);
+    let strict = GraspConfig { width_margin: 0.0, ..quiet() };
+    let contact = GraspConfig { allow_contact: true, ..strict.clone() };
+    for name in GRIPPERS {
+        let g = load(name);
+        let out = simulate_grasp(&scene, &g, &tight, 0, 1, &strict).unwrap();
+        assert_eq!((out.failure_reason, out.steps), (Some(FailureReason::CollisionOnApproach), 0), "{name}: {out:?}");
+        let out = simulate_grasp(&scene, &g, &tight, 0, 1, &contact).unwrap();
+        assert!(out.steps > 0 && out.failure_reason != Some(FailureReason::CollisionOnApproach), "{name}: {out:?}");
+        // The table still stops the approach.
+        let out = simulate_grasp(&scene, &g, &top_down(0.0, 0.0, 0.0, 0.06), 0, 1, &contact).unwrap();
+        assert_eq!(out.failure_reason, Some(FailureReason::CollisionOnApproach), "{name}: {out:?}");
+    }
+}
+
+#[test]
 fn grasp_on_empty_space_fails_with_empty() {
     let scene = clutter_scene(can_model("can_t", 0.03, 0.12));
     for name in GRIPPERS {

@@ -93,6 +93,11 @@ pub struct GraspConfig {
     /// (default true): before that the physics only carries the gripper through empty space.
     /// False simulates every approach step.
     pub skip_free_approach: bool,
+    /// Let the approach touch objects, as VGN's evaluation does (`allow_contact=True`): only an
+    /// open gripper in collision at the pre-grasp pose fails, and what it meets on the way in is
+    /// left to the physics (touching the table still aborts). False (default, VGN's data
+    /// generation) also fails a grasp whose open gripper intersects the scene at the grasp pose.
+    pub allow_contact: bool,
     /// The planner and its noise.
     pub planner: PlannerParams,
 }
@@ -115,6 +120,7 @@ impl Default for GraspConfig {
             max_neighbour_shift: 0.02,
             gripper_friction: 1.0,
             skip_free_approach: true,
+            allow_contact: false,
             planner: PlannerParams::default(),
         }
     }

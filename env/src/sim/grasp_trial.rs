@@ -272,7 +272,12 @@ impl GraspWorld {
             o.failure_reason = Some(r);
             Ok(o)
         };
-        if self.open_hits(&open_shape, grasp) {
+        let blocked = if cfg.allow_contact {
+            open_shape.hits(&self.collision, &pregrasp)
+        } else {
+            self.open_hits(&open_shape, grasp)
+        };
+        if blocked {
             return fail(out, FailureReason::CollisionOnApproach);
         }
 

@@ -54,6 +54,13 @@ def add_parser(sub) -> None:
         g.add_argument("--work", default=None, help="stage cache shared between runs (default OUT/work)")
         g.add_argument("--seed", type=int, default=0, help="seed of every stage (default 0)")
         g.add_argument("--ray", default=None, metavar="local|auto|ADDRESS", help="label on Ray (same results)")
+        g.add_argument(
+            "--allow-contact",
+            action="store_true",
+            help="evaluate by VGN's evaluation protocol: only a gripper in collision at the pre-grasp pose fails, "
+            "and contacts on the way in are left to the physics (default: the labeller's rule, which also fails "
+            "an open gripper that intersects the scene at the grasp pose)",
+        )
         g.add_argument("--out", required=True, help="output directory: NAME.csv, NAME.md, NAME.png")
         g.set_defaults(run=run_grasping, experiment=name)
 
