@@ -72,7 +72,8 @@ GRASPING = {
         "For each test scene and each of gt, convonet and retrieval: build the replica, label it, train CGN and "
         "VGN on its labels (one model per scene), and score each in the original scene. Also executes the "
         "labels themselves. Full: 5 scenes x 3 seeds, 600 candidates x 5 trials, CGN 300 and VGN 150 steps; about "
-        "17 min per scene on 2 cores (measured with --count 3: 50 min).",
+        "11-17 min per scene on 2 cores (measured with --count 3: 33-50 min; 5 min more with --allow-contact on "
+        "the cached models).",
     ),
     "labelling": (
         "mean-success labels against one-trial labels (Table IV)",
