@@ -114,7 +114,7 @@ def evaluate(policy: Policy, args: EvalArgs, predictions: dict | None = None) ->
         noise=args.noise,
         planner_noise=args.planner_noise,
         target="any",
-        grasp_config={"allow_contact": True} if args.allow_contact else None,
+        grasp_config={"allow_contact": args.allow_contact},
     )
     rows: list[dict] = []
     episodes = [(sid, s) for sid in ids for s in args.seeds]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import types
 
 import pytest
 
@@ -95,3 +96,34 @@ def execute_random():
         return execute_top(shuffled, per_object=per_object)
 
     return run
+
+
+@pytest.fixture(scope="session")
+def check_executed():
+    """The two comparisons of a fitted network's executed top grasps, shared by CGN and VGN.
+
+    ``beats_chance(trained, shuffled, untrained)``: the fitted network beats the same network with
+    random weights by 0.3 and its own grasps drawn at random by 0.15.
+    ``beats_label_sampler(label_file, trained, oracle)``: it beats a labelled candidate drawn at
+    random (the file's mean of ``mean_success``) by half the gap to ``oracle``, the labels' own
+    best candidates executed the same way."""
+    import numpy as np
+    from r2s2r.label import load_labels
+
+    def beats_chance(trained: float, shuffled: float, untrained: float) -> None:
+        print(
+            f"executed success: trained {trained:.3f}, its grasps at random {shuffled:.3f}, untrained {untrained:.3f}"
+        )
+        assert trained >= untrained + 0.3, (trained, untrained)
+        assert trained >= shuffled + 0.15, (trained, shuffled)
+
+    def beats_label_sampler(label_file: str, trained: float, oracle: float) -> None:
+        chance = float(np.mean(load_labels(label_file)["mean_success"]))
+        assert oracle > chance + 0.05, (oracle, chance)  # else the comparison says nothing
+        bar = chance + 0.5 * (oracle - chance)
+        print(
+            f"executed success: trained {trained:.3f}, sampler {chance:.3f}, labels' best {oracle:.3f}, bar {bar:.3f}"
+        )
+        assert trained >= bar, (trained, bar, chance, oracle)
+
+    return types.SimpleNamespace(beats_chance=beats_chance, beats_label_sampler=beats_label_sampler)

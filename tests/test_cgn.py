@@ -215,7 +215,9 @@ def network_grasps(net, data):
     return lambda seed: predict(net, data["cloud_points"], data["cloud_ids"], max_grasps=2048, seed=seed)
 
 
-def test_overfit_grasps_beat_chance_when_executed(dense_fit, dense_labels, executed, execute_top, execute_random):
+def test_overfit_grasps_beat_chance_when_executed(
+    dense_fit, dense_labels, executed, execute_top, execute_random, check_executed
+):
     """The fitted model's top 2 grasps per object, predicted from the label file's own cloud,
     through the planner's collision filter as evaluate runs CGN, and executed in rapier (3
     planner-noise seeds each), succeed more often than chance: than the same network with random
@@ -228,10 +230,8 @@ def test_overfit_grasps_beat_chance_when_executed(dense_fit, dense_labels, execu
     fitted = network_grasps(load(dense_fit), data)
     trained = executed(fitted)
     shuffled = executed(fitted, lambda g: execute_random(g, execute_top))
-    print(f"executed success: trained {trained:.3f}, its grasps at random {shuffled:.3f}, untrained {untrained:.3f}")
     # Measured: trained 0.62, at random 0.43, untrained 0.06 (60 trials per subsample).
-    assert trained >= untrained + 0.3, (trained, untrained)
-    assert trained >= shuffled + 0.15, (trained, shuffled)
+    check_executed.beats_chance(trained, shuffled, untrained)
 
 
 @pytest.mark.xfail(
@@ -240,7 +240,7 @@ def test_overfit_grasps_beat_chance_when_executed(dense_fit, dense_labels, execu
     "of the fitted grasps are in collision at the planned pose with geometry the 6-view cloud does not "
     "show, which the sampler checked exactly; open, see issue 8",
 )
-def test_overfit_grasps_beat_the_label_sampler_when_executed(dense_fit, dense_labels, executed, execute_top):
+def test_overfit_grasps_beat_the_label_sampler_when_executed(dense_fit, dense_labels, executed, check_executed):
     """The fitted model's top 2 grasps per object (as in the test above) succeed more often than a
     labelled candidate drawn uniformly at random, whose success rate is the file's mean of
     ``mean_success``, by at least half the gap to the labels' own best 2 candidates per object
@@ -249,11 +249,6 @@ def test_overfit_grasps_beat_the_label_sampler_when_executed(dense_fit, dense_la
     The sampler is a strong baseline: it drew antipodal grasps on the true surface and kept only
     those the true geometry left collision-free, where the network sees a noisy 6-view cloud.
     """
-    data = load_labels(dense_labels)
-    chance = float(np.mean(data["mean_success"]))
     oracle = executed(lambda seed: labels_policy(dense_labels)(None), subsamples=(0,))
-    assert oracle > chance + 0.05, (oracle, chance)  # else the comparison says nothing
-    bar = chance + 0.5 * (oracle - chance)
-    trained = executed(network_grasps(load(dense_fit), data))
-    print(f"executed success: trained {trained:.3f}, sampler {chance:.3f}, labels' best {oracle:.3f}, bar {bar:.3f}")
-    assert trained >= bar, (trained, bar, chance, oracle)
+    trained = executed(network_grasps(load(dense_fit), load_labels(dense_labels)))
+    check_executed.beats_label_sampler(dense_labels, trained, oracle)

@@ -54,6 +54,4 @@ def test_allow_contact_evaluates_by_vgns_protocol_and_says_so(work, tmp_path):
     p = r2s2r("experiment", "categories", "--quick", "--allow-contact", "--work", work, "--out", str(out))
     assert "VGN's evaluation protocol" in p.stdout
     with open(out / "categories_attempts.csv") as f:
-        reasons = {r["failure_reason"] for r in csv.DictReader(f)}
-    # At the pre-grasp pose only: nothing fails for the open gripper meeting the scene at the grasp.
-    assert reasons  # the attempts were made
+        assert list(csv.DictReader(f)), "no attempts were made"

@@ -268,7 +268,7 @@ def vgn_executed(small_labels, execute_top):
     return run
 
 
-def test_overfit_grasps_beat_chance_when_executed(overfit, vgn_executed, execute_top, execute_random):
+def test_overfit_grasps_beat_chance_when_executed(overfit, vgn_executed, execute_top, execute_random, check_executed):
     """The fitted model's top 2 grasps per object, predicted from the label file's own grids and
     executed in rapier (3 planner-noise seeds each), succeed more often than chance: than the same
     network with random weights, and than 2 of the fitted model's own grasps per object drawn at
@@ -279,10 +279,8 @@ def test_overfit_grasps_beat_chance_when_executed(overfit, vgn_executed, execute
     net = load(overfit["out"])
     trained = vgn_executed(net)
     shuffled = np.mean([vgn_executed(net, lambda g, s=s: execute_random(g, execute_top, seed=s)) for s in range(3)])
-    print(f"executed success: trained {trained:.3f}, its grasps at random {shuffled:.3f}, untrained {untrained:.3f}")
     # Measured: trained 0.40, at random 0.07, untrained 0.0 (it keeps no grasp).
-    assert trained >= untrained + 0.3, (trained, untrained)
-    assert trained >= shuffled + 0.15, (trained, shuffled)
+    check_executed.beats_chance(trained, shuffled, untrained)
 
 
 @pytest.mark.xfail(
@@ -292,16 +290,14 @@ def test_overfit_grasps_beat_chance_when_executed(overfit, vgn_executed, execute
     "off, and the labels' widest grasps (7-8 cm on bottles and cans) leave under 1 mm per finger in "
     "the 8 cm opening; open, see issue 8",
 )
-def test_overfit_grasps_beat_the_label_sampler_when_executed(overfit, small_labels, vgn_executed, execute_top):
+def test_overfit_grasps_beat_the_label_sampler_when_executed(
+    overfit, small_labels, vgn_executed, execute_top, check_executed
+):
     """The fitted model's top 2 grasps per object (as in the test above) succeed more often than a
     labelled candidate drawn uniformly at random, whose success rate is the file's mean of
     ``mean_success``, by at least half the gap to the labels' own best 2 candidates per object
     executed the same way (the most a network fitted to these labels can reproduce).
     """
-    chance = float(np.mean(read_label_file(small_labels)["mean_success"]))
     oracle = float(execute_top(labels_policy(small_labels)(None)).mean())
-    assert oracle > chance + 0.05, (oracle, chance)  # else the comparison says nothing
-    bar = chance + 0.5 * (oracle - chance)
     trained = vgn_executed(load(overfit["out"]))
-    print(f"executed success: trained {trained:.3f}, sampler {chance:.3f}, labels' best {oracle:.3f}, bar {bar:.3f}")
-    assert trained >= bar, (trained, bar, chance, oracle)
+    check_executed.beats_label_sampler(small_labels, trained, oracle)
