@@ -23,7 +23,7 @@ test: setup
 	cargo test --workspace --release -q
 	$(VENV)/bin/pytest -q --durations=15 tests
 
-setup: $(VENV)/.extension
+setup: $(VENV)/.agents
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +35,12 @@ $(VENV)/.requirements: requirements.txt | $(PY)
 
 $(VENV)/.extension: $(VENV)/.requirements $(RUST_SRC)
 	cd bindings && VIRTUAL_ENV=$(abspath $(VENV)) $(abspath $(VENV))/bin/maturin develop --profile wheel -q
+	touch $@
+
+# The agents are their own distribution (r2s2r-agents), installed editable beside r2s2r; their
+# dependencies are pinned in requirements.txt.
+$(VENV)/.agents: $(VENV)/.extension agents/pyproject.toml
+	$(PY) -m pip install -q --no-deps --no-build-isolation -e ./agents
 	touch $@
 
 lint: setup

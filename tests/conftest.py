@@ -10,8 +10,6 @@ import types
 import pytest
 
 R2S2R = [sys.executable, "-m", "r2s2r.cli"]
-# The torch side (agents/) lives in the checkout, beside the installed r2s2r package.
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def r2s2r(*args: str, check: bool = True) -> subprocess.CompletedProcess:
@@ -60,8 +58,7 @@ def execute_top():
     import numpy as np
     from r2s2r.scenes import describe
     from r2s2r.sim import simulate_grasp
-
-    from agents.evaluate import ranked
+    from r2s2r_agents.evaluate import ranked
 
     objects = len(describe(SHIPPED_SCENE)["objects"])
 

@@ -9,13 +9,12 @@ import numpy as np
 import pytest
 import torch
 from r2s2r.label import load_labels
-
-from agents.cgn.dataset import load_targets, sample
-from agents.cgn.inference import load, predict, predict_observation
-from agents.cgn.loss import LossConfig, cgn_loss
-from agents.cgn.model import CGNConfig, ContactGraspNet
-from agents.cgn.train import TrainArgs, at_predictions, make_batch, train
-from agents.pipeline import labels_policy
+from r2s2r_agents.cgn.dataset import load_targets, sample
+from r2s2r_agents.cgn.inference import load, predict, predict_observation
+from r2s2r_agents.cgn.loss import LossConfig, cgn_loss
+from r2s2r_agents.cgn.model import CGNConfig, ContactGraspNet
+from r2s2r_agents.cgn.train import TrainArgs, at_predictions, make_batch, train
+from r2s2r_agents.pipeline import labels_policy
 
 SCENE = os.path.join(os.path.dirname(__file__), "..", "scenes", "default", "test_0000.json")
 TINY = CGNConfig(input_points=512, npoint=(128, 32, 8), nsample=((8, 8, 16),) * 3)

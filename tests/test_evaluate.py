@@ -8,8 +8,7 @@ from r2s2r.label import load_labels
 
 def test_allow_contact_leaves_a_tight_grasp_at_the_grasp_pose_to_the_physics(small_labels):
     from r2s2r.envs._core import scene_dir
-
-    from agents import evaluate as ev
+    from r2s2r_agents import evaluate as ev
 
     d = load_labels(small_labels)
     # A wide top-down positive, closed to 5 mm under its contact distance (the 2 cm margin

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 
 import pytest
@@ -12,7 +11,7 @@ ray = pytest.importorskip("ray")
 
 from r2s2r import _r2s2r, distributed  # noqa: E402
 from r2s2r.label import label, label_config  # noqa: E402
-from r2s2r.sim import gripper_files  # noqa: E402
+from r2s2r.sim import load_gripper  # noqa: E402
 
 SETTINGS = {"candidates": 40, "trials": 2, "chunk": 8}
 
@@ -32,9 +31,8 @@ def local_labels(tmp_path_factory) -> bytes:
 
 
 def ray_label(out, **kw) -> dict:
-    urdf, manifest, root = gripper_files("panda")
-    config = json.dumps(label_config(**SETTINGS))
-    return distributed.label(SHIPPED_SCENE, out, urdf, manifest, root, config, 9, progress=False, **kw)
+    config = label_config(**SETTINGS)
+    return distributed.label(SHIPPED_SCENE, out, load_gripper("panda"), config, 9, progress=False, **kw)
 
 
 def test_ray_labels_equal_the_local_run_byte_for_byte(cluster, local_labels, tmp_path):
@@ -56,25 +54,21 @@ def test_a_killed_task_is_retried_and_nothing_is_lost_or_doubled(cluster, local_
 
 def test_an_interrupted_run_resumes_from_the_gathered_chunks(cluster, local_labels, tmp_path):
     out = tmp_path / "resumed.npz"
-    urdf, manifest, root = gripper_files("panda")
-    config = json.dumps(label_config(**SETTINGS))
-    plan = _r2s2r.LabelPlan(SHIPPED_SCENE, urdf, manifest, root, config, 9, str(out))
+    gripper, config = load_gripper("panda"), label_config(**SETTINGS)
+    plan = _r2s2r.LabelPlan(SHIPPED_SCENE, gripper, config, 9, str(out))
     chunks = plan.missing()
     index, start, end = chunks[0]
-    codes = _r2s2r.label_trials(SHIPPED_SCENE, urdf, manifest, root, config, 9, plan.candidates(start, end), start)
+    codes = _r2s2r.label_trials(SHIPPED_SCENE, gripper, config, 9, plan.candidates(start, end), start)
     plan.accept(index, codes)
     del plan  # the driver stops here, with one chunk gathered
-    again = _r2s2r.LabelPlan(SHIPPED_SCENE, urdf, manifest, root, config, 9, str(out))
+    again = _r2s2r.LabelPlan(SHIPPED_SCENE, gripper, config, 9, str(out))
     assert len(again.missing()) == len(chunks) - 1
     ray_label(out)
     assert out.read_bytes() == local_labels
 
 
 def test_bad_chunk_codes_are_refused(tmp_path):
-    urdf, manifest, root = gripper_files("panda")
-    plan = _r2s2r.LabelPlan(
-        SHIPPED_SCENE, urdf, manifest, root, json.dumps(label_config(**SETTINGS)), 9, str(tmp_path / "x.npz")
-    )
+    plan = _r2s2r.LabelPlan(SHIPPED_SCENE, load_gripper("panda"), label_config(**SETTINGS), 9, str(tmp_path / "x.npz"))
     with pytest.raises(ValueError, match="codes"):
         plan.accept(0, b"\x00")
     with pytest.raises(ValueError, match="chunk"):
@@ -89,11 +83,12 @@ def test_without_ray_the_flag_says_how_to_install_it(monkeypatch):
 
 def test_ray_evaluation_gives_the_local_rows(cluster, small_labels):
     from r2s2r.envs._core import scene_dir
-
-    from agents import evaluate as ev
-    from agents import pipeline
+    from r2s2r_agents import evaluate as ev
+    from r2s2r_agents import pipeline
 
     args = ev.EvalArgs(scenes=scene_dir("default"), scene_ids=["test_0000"], seeds=[0, 1], progress=False)
     local = ev.evaluate(pipeline.labels_policy(small_labels), args)
-    remote = distributed.evaluate("labels", small_labels, args)
+    from r2s2r_agents import distributed as agents_distributed
+
+    remote = agents_distributed.evaluate("labels", small_labels, args)
     assert remote == local and len(local) > 0

@@ -92,7 +92,7 @@ def test_mesh_contains(scene_file):
     assert inside.tolist() == [True, False]
 
 
-@pytest.mark.skipif(not rr.reconstruct.default_checkpoint().exists(), reason="no shipped ConvONet checkpoint")
+@pytest.mark.skipif(not rr.shipped.convonet_checkpoint().exists(), reason="no shipped ConvONet checkpoint")
 def test_shipped_convonet_beats_the_hull_on_test_objects(scene_dir, tmp_path):
     out = tmp_path / "exp"
     r2s2r(
@@ -108,9 +108,8 @@ def test_convonet_training_learns_and_repeats_itself(tmp_path):
     """A few steps on two train scenes, two observations each: validation IoU rises, and the
     same seed writes the same weights."""
     import torch
-
-    from agents.convonet.model import ConvONetConfig
-    from agents.convonet.train import TrainArgs, train
+    from r2s2r_agents.convonet.model import ConvONetConfig
+    from r2s2r_agents.convonet.train import TrainArgs, train
 
     r2s2r("scenes", "generate", "--split", "train", "--count", "2", "--seed", "3", "--out", os.fspath(tmp_path / "s"))
     small = ConvONetConfig(hidden=16, c_dim=16, plane_resolution=16, unet_depth=2, unet_filters=8, input_points=500)
@@ -137,7 +136,7 @@ def test_convonet_training_learns_and_repeats_itself(tmp_path):
 
 
 def test_box_symmetries_keep_the_normalization_box():
-    from agents.convonet.train import box_symmetries
+    from r2s2r_agents.convonet.train import box_symmetries
 
     m = box_symmetries(np.random.default_rng(0), 64)
     corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)], dtype=np.float32)
@@ -153,8 +152,7 @@ def test_encoder_pool_is_the_per_cell_max_of_every_plane():
     """The batch-flattened ``index_reduce`` pooling gives, for each point, the sum over planes
     of the max over the points sharing its cell, batch by batch, and passes gradients to them."""
     import torch
-
-    from agents.convonet.model import PLANES, ConvONetConfig, LocalPoolPointnet, plane_coordinates, plane_index
+    from r2s2r_agents.convonet.model import PLANES, ConvONetConfig, LocalPoolPointnet, plane_coordinates, plane_index
 
     cfg = ConvONetConfig(hidden=8, c_dim=8, plane_resolution=4, unet_depth=2, unet_filters=4)
     enc = LocalPoolPointnet(cfg)

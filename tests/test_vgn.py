@@ -10,9 +10,8 @@ import pytest
 import torch
 import torch.nn.functional as F
 from r2s2r.label import load_labels
-
-from agents.pipeline import labels_policy
-from agents.vgn import (
+from r2s2r_agents.pipeline import labels_policy
+from r2s2r_agents.vgn import (
     VGN,
     TrainArgs,
     VGNConfig,
@@ -27,7 +26,7 @@ from agents.vgn import (
     train,
     vgn_loss,
 )
-from agents.vgn.dataset import collate, yaw_quarter_turns
+from r2s2r_agents.vgn.dataset import collate, yaw_quarter_turns
 
 SMALL = VGNConfig(encoder_channels=(8, 16, 32), decoder_channels=(32, 16, 8))
 # 0.5-0.85 s each on these shared cores (batch 6, small config). The labels of fresh contacts
@@ -144,7 +143,7 @@ def test_predict_puts_the_tcp_at_voxel_centres_near_the_observed_surface():
 
 
 def test_non_maximum_suppression_keeps_one_of_two_close_peaks():
-    from agents.vgn.inference import select
+    from r2s2r_agents.vgn.inference import select
 
     grid = np.full((40, 40, 40), 0.6, np.float32)
     quat = np.zeros((4, 40, 40, 40))
@@ -198,7 +197,7 @@ def test_overfit_loss_drops_and_top_grasps_land_on_positives(overfit, small_labe
     The physics side is tested below: the executed grasps against chance, and (expected to fail)
     against the label sampler.
     """
-    from agents.vgn.inference import dilate
+    from r2s2r_agents.vgn.inference import dilate
 
     loss = overfit["loss"]
     assert np.mean(loss[-5:]) < 0.4 * np.mean(loss[:5])
@@ -224,8 +223,7 @@ def test_overfit_loss_drops_and_top_grasps_land_on_positives(overfit, small_labe
 
 def test_predict_observation_gives_grasps_on_the_observed_objects(overfit, tmp_path):
     from r2s2r import sensing
-
-    from agents.vgn import predict_observation
+    from r2s2r_agents.vgn import predict_observation
 
     sensing.observe(SCENE, tmp_path / "obs.npz", cameras=6, seed=0)
     obs = sensing.load(tmp_path / "obs.npz")

@@ -8,11 +8,12 @@ use numpy::{IntoPyArray, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use r2s2r_env::env::{
-    ACTION_LEN, ClutterParams, EnvError, EnvInfo, EnvObservation, EnvParams, GraspEnv, ObsMode, ObsParams,
-    PROTOCOL_VERSION, ResetOptions, SceneSet, StepResult, Workspace, encode_grasp, reset_many, step_many,
+    ClutterParams, DEFAULT_GRIPPER, DEFAULT_RENDER_SIZE, DEFAULT_SCENES, DEFAULT_SPLIT, EnvInfo, EnvObservation,
+    EnvParams, EpisodeLog, GraspEnv, ObsMode, ObsParams, PROTOCOL_VERSION, ResetOptions, SceneSet, StepResult,
+    Workspace, replay_many, reset_many, step_many,
 };
 use r2s2r_env::gripper::GripperModel;
-use r2s2r_env::sensing::{CameraRig, Intrinsics};
+use r2s2r_env::sensing::{CameraRig, NoiseModel};
 use r2s2r_env::sim::{Grasp, GraspConfig};
 
 use crate::detach::run;
@@ -113,8 +114,102 @@ fn step_info<'py>(py: Python<'py>, r: &StepResult) -> PyResult<Bound<'py, PyDict
     Ok(d)
 }
 
-fn first_error<T>(results: Vec<Result<T, EnvError>>) -> Result<Vec<T>, Error> {
-    results.into_iter().collect::<Result<Vec<T>, EnvError>>().map_err(Error::from)
+/// Reset options from their Python arguments (names parsed by the core).
+fn reset_options(
+    scene_index: Option<usize>,
+    scene_id: Option<String>,
+    variant: Option<&str>,
+    target: Option<&str>,
+) -> Result<ResetOptions, Error> {
+    Ok(ResetOptions {
+        scene_index,
+        scene_id,
+        variant: variant.map(str::parse).transpose()?,
+        target: target.map(str::parse).transpose()?,
+    })
+}
+
+/// An [`EpisodeLog`] as Python holds it (a flat dict, see [`PyGraspEnvs::episodes`]).
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct PyEpisodeLog {
+    seed: u64,
+    scene_index: Option<usize>,
+    scene_id: Option<String>,
+    variant: Option<String>,
+    target: Option<String>,
+    actions: Vec<Vec<f64>>,
+}
+
+impl PyEpisodeLog {
+    fn into_log(self) -> Result<EpisodeLog, Error> {
+        let options = reset_options(self.scene_index, self.scene_id, self.variant.as_deref(), self.target.as_deref())?;
+        Ok(EpisodeLog { seed: self.seed, options, actions: self.actions })
+    }
+}
+
+fn log_dict<'py>(py: Python<'py>, log: &EpisodeLog) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let o = &log.options;
+    d.set_item("seed", log.seed)?;
+    d.set_item("scene_index", o.scene_index)?;
+    d.set_item("scene_id", &o.scene_id)?;
+    d.set_item("variant", o.variant.map(|v| v.name()))?;
+    d.set_item("target", o.target.map(|t| t.name()))?;
+    d.set_item("actions", &log.actions)?;
+    Ok(d)
+}
+
+/// The name of a noise model, as its `FromStr` reads it.
+fn noise_name(noise: &NoiseModel) -> &'static str {
+    match noise {
+        NoiseModel::None => "none",
+        NoiseModel::Kinect(_) => "kinect",
+        NoiseModel::Gamma(_) => "gamma",
+    }
+}
+
+/// The core's defaults for every keyword argument of the Python envs that has one, under the
+/// Python names: the envs' signatures take their defaults from here, so each is defined once.
+///
+/// Returns:
+///     dict: scenes, split, gripper, variant, target, obs_mode, cameras, num_cameras,
+///     camera_radius, camera_height, image_size, noise, noise_level, planner_noise, points,
+///     tsdf_resolution, workspace, clutter, max_attempts, max_failures, render_size.
+#[pyfunction]
+pub fn env_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let p = EnvParams::default();
+    let o = &p.obs;
+    // The Python arguments describe a ring by its count, radius and height; the other rigs
+    // cannot be read back into those three numbers.
+    let CameraRig::Ring { count, radius, height } = o.rig else {
+        return Err(Error::Panic(format!("the default rig {:?} is not a ring", o.rig)).into());
+    };
+    let clutter = ClutterParams::default();
+    let d = PyDict::new(py);
+    d.set_item("scenes", DEFAULT_SCENES)?;
+    d.set_item("split", DEFAULT_SPLIT)?;
+    d.set_item("gripper", DEFAULT_GRIPPER)?;
+    d.set_item("variant", p.variant.name())?;
+    d.set_item("target", p.target.name())?;
+    d.set_item("obs_mode", o.mode.name())?;
+    d.set_item("cameras", "ring")?;
+    d.set_item("num_cameras", count)?;
+    d.set_item("camera_radius", radius)?;
+    d.set_item("camera_height", height)?;
+    d.set_item("image_size", (o.intrinsics.width, o.intrinsics.height))?;
+    d.set_item("noise", noise_name(&o.noise))?;
+    d.set_item("noise_level", o.level)?;
+    d.set_item("planner_noise", p.grasp.planner.noise_scale)?;
+    d.set_item("points", o.points)?;
+    d.set_item("tsdf_resolution", o.tsdf_resolution)?;
+    let w = &p.workspace;
+    d.set_item("workspace", (w.min[0], w.min[1], w.min[2], w.max[0], w.max[1], w.max[2]))?;
+    d.set_item("clutter", p.clutter.is_some())?;
+    d.set_item("max_attempts", clutter.max_attempts)?;
+    d.set_item("max_failures", clutter.max_consecutive_failures)?;
+    d.set_item("render_size", (DEFAULT_RENDER_SIZE[0], DEFAULT_RENDER_SIZE[1]))?;
+    Ok(d)
 }
 
 #[pymethods]
@@ -138,12 +233,12 @@ impl PyGraspEnvs {
     ///         max_failures: its limits.
     ///     workspace: [xmin, ymin, zmin, xmax, ymax, zmax] m, or None for the default.
     ///     grasp_config: GraspConfig fields as JSON.
+    ///
+    /// Every argument is required: the defaults are `env_defaults()`, applied by the caller.
     #[new]
-    #[pyo3(signature = (scenes, split, urdf, manifest, package_root, *, num_envs=1, replica=None,
-        variant="original", target="any", obs_mode="depth", rig="ring", cameras=3, camera_radius=0.6,
-        camera_height=0.5, image_width=320, image_height=240, noise="none", noise_level=1.0,
-        planner_noise=1.0, points=4096, tsdf_resolution=40, clutter=false, max_attempts=0, max_failures=2,
-        workspace=None, grasp_config="{}"))]
+    #[pyo3(signature = (scenes, split, urdf, manifest, package_root, *, num_envs, replica, variant, target,
+        obs_mode, rig, cameras, camera_radius, camera_height, image_width, image_height, noise, noise_level,
+        planner_noise, points, tsdf_resolution, clutter, max_attempts, max_failures, workspace, grasp_config))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -174,9 +269,6 @@ impl PyGraspEnvs {
         workspace: Option<Vec<f64>>,
         grasp_config: &str,
     ) -> PyResult<Self> {
-        if !(1..=4096).contains(&num_envs) {
-            return Err(Error::Argument(format!("num_envs: value {num_envs}: must be 1-4096")).into());
-        }
         let mut grasp: GraspConfig =
             serde_json::from_str(grasp_config).map_err(|e| Error::Argument(format!("grasp_config: {e}")))?;
         grasp.planner.noise_scale = planner_noise;
@@ -187,16 +279,15 @@ impl PyGraspEnvs {
                 return Err(Error::Argument(format!("workspace: {v:?}: expected 6 numbers (min xyz, max xyz)")).into());
             }
         };
-        let rig: CameraRig = crate::sensing::rig(rig, cameras, camera_radius, camera_height)?;
-        let fov = Intrinsics::default().horizontal_fov();
+        let rig = CameraRig::from_settings(rig, cameras, camera_radius, camera_height).map_err(Error::from)?;
         let params = EnvParams {
             variant: variant.parse().map_err(Error::from)?,
             target: target.parse().map_err(Error::from)?,
             obs: ObsParams {
                 mode: obs_mode.parse().map_err(Error::from)?,
                 rig,
-                intrinsics: Intrinsics::from_fov(image_width, image_height, fov),
-                noise: crate::sensing::noise_model(noise)?,
+                intrinsics: ObsParams::intrinsics_of_size(image_width, image_height),
+                noise: noise.parse::<NoiseModel>().map_err(Error::from)?,
                 level: noise_level,
                 points,
                 tsdf_resolution,
@@ -209,10 +300,7 @@ impl PyGraspEnvs {
         let envs = run(py, move || {
             let set = SceneSet::load(&scenes, &split, replica.as_deref())?;
             let gripper = GripperModel::load(&urdf, &manifest, package_root.as_deref())?;
-            let first = GraspEnv::new(set, gripper, params)?;
-            let mut envs: Vec<GraspEnv> = (1..num_envs).map(|_| first.sibling()).collect();
-            envs.insert(0, first);
-            Ok(envs)
+            Ok(GraspEnv::batch(set, gripper, params, num_envs)?)
         })?;
         Ok(PyGraspEnvs { envs })
     }
@@ -247,8 +335,8 @@ impl PyGraspEnvs {
         Ok(d)
     }
 
-    /// Resets the envs `indices` with `seeds` (one each); returns the stacked observations of
-    /// those envs (in index order) and their info dicts.
+    /// Resets the envs `indices` (each once, in increasing order) with `seeds` (one each);
+    /// returns the stacked observations of those envs and their info dicts.
     #[pyo3(signature = (indices, seeds, *, scene_index=None, scene_id=None, variant=None, target=None))]
     #[allow(clippy::too_many_arguments)]
     fn reset<'py>(
@@ -261,23 +349,18 @@ impl PyGraspEnvs {
         variant: Option<&str>,
         target: Option<&str>,
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyList>)> {
-        if indices.len() != seeds.len() || indices.iter().any(|&i| i >= self.envs.len()) {
+        if indices.len() != seeds.len() {
             return Err(Error::Argument(format!(
-                "reset: indices {indices:?} must be < {} and one per seed ({} seeds)",
-                self.envs.len(),
-                seeds.len()
+                "seeds: {} seeds for {} indices {indices:?}: one seed per index",
+                seeds.len(),
+                indices.len()
             ))
             .into());
         }
-        let options = ResetOptions {
-            scene_index,
-            scene_id,
-            variant: variant.map(str::parse).transpose().map_err(Error::from)?,
-            target: target.map(str::parse).transpose().map_err(Error::from)?,
-        };
+        let options = reset_options(scene_index, scene_id, variant, target)?;
         let tasks: Vec<(usize, u64)> = indices.into_iter().zip(seeds).collect();
         let envs = &mut self.envs;
-        let out = run(py, move || first_error(reset_many(envs, &tasks, &options)))?;
+        let out = run(py, move || Ok(reset_many(envs, &tasks, &options)?))?;
         let infos = PyList::empty(py);
         let mut obs = Vec::with_capacity(out.len());
         for (o, i) in out {
@@ -288,7 +371,7 @@ impl PyGraspEnvs {
     }
 
     /// Steps every env with its row of `actions` (num_envs × 8) in parallel; returns stacked
-    /// observations, rewards (1.0 on success), terminated, truncated and the info dicts.
+    /// observations, rewards, terminated, truncated and the info dicts.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
@@ -296,16 +379,8 @@ impl PyGraspEnvs {
         actions: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyList>)>
     {
-        let a = actions.as_array();
-        if a.shape() != [self.envs.len(), ACTION_LEN] {
-            return Err(Error::Argument(format!(
-                "action: shape {:?}, expected ({}, {ACTION_LEN}) (or ({ACTION_LEN},) for one env)",
-                a.shape(),
-                self.envs.len()
-            ))
-            .into());
-        }
-        let rows: Vec<Vec<f64>> = a.rows().into_iter().map(|r| r.to_vec()).collect();
+        // The core checks the number of rows and their length.
+        let rows: Vec<Vec<f64>> = actions.as_array().rows().into_iter().map(|r| r.to_vec()).collect();
         let envs = &mut self.envs;
         let out = run(py, move || Ok(step_many(envs, &rows)?))?;
         let m = out.len();
@@ -313,7 +388,7 @@ impl PyGraspEnvs {
         for r in &out {
             infos.append(step_info(py, r)?)?;
         }
-        let reward: Vec<f64> = out.iter().map(|r| if r.outcome.is_success { 1.0 } else { 0.0 }).collect();
+        let reward: Vec<f64> = out.iter().map(|r| r.reward).collect();
         let terminated: Vec<bool> = out.iter().map(|r| r.terminated).collect();
         let truncated: Vec<bool> = out.iter().map(|r| r.truncated).collect();
         let obs = self.stack(py, out.into_iter().map(|r| r.observation).collect())?;
@@ -322,7 +397,6 @@ impl PyGraspEnvs {
 
     /// Env `index`'s scene from an oblique camera and from above, side by side: uint8
     /// (height, 2·width, 3).
-    #[pyo3(signature = (index=0, width=320, height=240))]
     fn render_rgb<'py>(
         &self,
         py: Python<'py>,
@@ -330,18 +404,12 @@ impl PyGraspEnvs {
         width: usize,
         height: usize,
     ) -> PyResult<Bound<'py, PyAny>> {
-        if !(16..=4096).contains(&width) || !(16..=4096).contains(&height) {
-            return Err(
-                Error::Argument(format!("width, height: values {width}, {height} must be within 16-4096")).into()
-            );
-        }
         let env = self.env(index)?;
         let img = run(py, || Ok(env.render_rgb(width, height)?))?;
         array(py, &[img.height, img.width, 3], img.data)
     }
 
     /// Env `index`'s first camera depth in its last observation: float32 (height, width), m.
-    #[pyo3(signature = (index=0))]
     fn render_depth<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyAny>> {
         let env = self.env(index)?;
         let k = env.params().obs.intrinsics;
@@ -353,12 +421,35 @@ impl PyGraspEnvs {
     /// `width` m. Components outside [-1, 1] mean the grasp lies outside the workspace.
     fn grasp_to_action(&self, pose: Vec<f64>, width: f64) -> PyResult<Vec<f64>> {
         let g = Grasp::from_row_major(&pose, width).map_err(Error::from)?;
-        let e = self.first();
-        Ok(encode_grasp(&g, &e.params().workspace, e.gripper().manifest.max_width).to_vec())
+        Ok(self.first().grasp_to_action(&g).to_vec())
+    }
+
+    /// Per env, the log of its current episode (None before its first reset): a dict of seed,
+    /// scene_index, scene_id, variant, target (the reset options, None when unset) and
+    /// actions (the steps so far, lists of 8 floats). `replay` rebuilds the episodes from it.
+    fn episodes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let out = PyList::empty(py);
+        for env in &self.envs {
+            match env.log() {
+                Some(log) => out.append(log_dict(py, log)?)?,
+                None => out.append(py.None())?,
+            }
+        }
+        Ok(out)
+    }
+
+    /// Rebuilds every env's episode from `episodes` (one per env, as `episodes()` returns them,
+    /// from a batch with the same arguments), in parallel and without returning observations.
+    fn replay(&mut self, py: Python<'_>, episodes: Vec<Option<PyEpisodeLog>>) -> PyResult<()> {
+        let logs =
+            episodes.into_iter().map(|e| e.map(PyEpisodeLog::into_log).transpose()).collect::<Result<Vec<_>, _>>()?;
+        let envs = &mut self.envs;
+        run(py, move || Ok(replay_many(envs, &logs)?))
     }
 }
 
-/// Adds the class to the module.
+/// Adds the class and `env_defaults` to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_class::<PyGraspEnvs>()
+    m.add_class::<PyGraspEnvs>()?;
+    m.add_function(wrap_pyfunction!(env_defaults, m)?)
 }

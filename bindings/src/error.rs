@@ -11,6 +11,7 @@ use r2s2r_env::reconstruct::ReconstructError;
 use r2s2r_env::scene::SceneError;
 use r2s2r_env::sensing::SensingError;
 use r2s2r_env::sim::SimError;
+use r2s2r_env::stage::StageError;
 
 pyo3::create_exception!(
     r2s2r,
@@ -105,6 +106,21 @@ impl From<EnvError> for Error {
             EnvError::Sim(x) => Error::Sim(x),
             EnvError::Gripper(x) => Error::Gripper(x),
             other => Error::Env(other),
+        }
+    }
+}
+
+impl From<StageError> for Error {
+    fn from(e: StageError) -> Self {
+        match e {
+            StageError::Scene(x) => Error::Scene(x),
+            StageError::Object(x) => Error::Object(x),
+            StageError::Sensing(x) => Error::Sensing(x),
+            StageError::Reconstruct(x) => x.into(),
+            StageError::Grasp(x) => x.into(),
+            StageError::Sim(x) => Error::Sim(x),
+            StageError::Gripper(x) => Error::Gripper(x),
+            e @ StageError::Argument { .. } => Error::Argument(e.to_string()),
         }
     }
 }

@@ -1,58 +1,49 @@
 //! `r2s2r.label`: grasp candidates labelled by noisy trials in a scene or replica.
 
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
-use r2s2r_env::grasp::{
-    LabelConfig, LabelDataset, LabelRun, REASON_NAMES, RunControl, decode_candidates, encode_candidates,
-    label_candidates, label_scene as run_labelling,
-};
-use r2s2r_env::gripper::GripperModel;
+use r2s2r_env::grasp::{LabelConfig, LabelRun, RunControl, decode_candidates, encode_candidates};
 use r2s2r_env::scene::load_scene;
-use r2s2r_env::sim::GraspWorld;
+use r2s2r_env::stage::{LabelReport, WorkerWorlds, label_file};
 
 use crate::detach::{progress, run};
 use crate::error::Error;
+use crate::sim::PyGripper;
+use crate::values::{json_text, value_class};
 
-/// Labels a saved scene or replica and writes its label dataset.
-///
-/// Args:
-///     scene_path: a scene or replica JSON file.
-///     urdf, manifest: the gripper's URDF and manifest.json.
-///     package_root: folder that resolves package:// URIs (or None).
-///     config_json: LabelConfig fields as a JSON object ("{}" for the defaults).
-///     seed: the run's seed (candidates, trials, sensor noise).
-///     out: the .npz to write; finished chunks are kept in OUT.partial/ so a rerun resumes.
-///     show_progress: draw a progress bar on stderr.
-///
-/// Returns:
-///     str: a JSON summary (candidates, positives, per-reason counts, seconds, cost per
-///     labelled grasp).
-///
-/// Raises:
-///     KeyboardInterrupt: on Ctrl-C, after saving the chunk in progress.
+value_class!(
+    /// One labelling run: candidates, their sampling, trials and threshold (`labels`), the
+    /// grasp trial (`trial`), the rig and noise of the training inputs (`observe`), the TSDFs,
+    /// the cloud size and the chunk size of a resumable run.
+    PyLabelConfig(LabelConfig) as "LabelConfig", new: default
+);
+
+value_class!(
+    /// What a labelling run wrote: the file, the scene and its method, the gripper, candidates,
+    /// positives, trials per outcome, seconds and milliseconds per labelled grasp.
+    PyLabelReport(LabelReport) as "LabelReport", new: none
+);
+
+/// Labels the scene or replica file `scene_path` with `gripper` under `config` and writes the
+/// label dataset `out` (.npz); finished chunks are kept in OUT.partial/ so a rerun resumes.
+/// Draws a progress bar on stderr with `show_progress`. Raises KeyboardInterrupt on Ctrl-C,
+/// after saving the chunk in progress.
 #[pyfunction]
-#[pyo3(signature = (scene_path, urdf, manifest, package_root, config_json, seed, out, show_progress=true))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (scene_path, gripper, config, seed, out, show_progress=true))]
 fn label_scene(
     py: Python<'_>,
     scene_path: PathBuf,
-    urdf: PathBuf,
-    manifest: PathBuf,
-    package_root: Option<PathBuf>,
-    config_json: &str,
+    gripper: PyRef<'_, PyGripper>,
+    config: PyRef<'_, PyLabelConfig>,
     seed: u64,
     out: PathBuf,
     show_progress: bool,
-) -> PyResult<String> {
-    let config = parse_config(config_json)?;
+) -> PyResult<PyLabelReport> {
+    let (config, model) = (config.0.clone(), gripper.model.clone());
     run(py, move || {
-        let scene = load_scene(&scene_path)?;
-        let gripper = GripperModel::load(&urdf, &manifest, package_root.as_deref())?;
-        let start = Instant::now();
         let bar = progress(config.candidates, "labelling");
         if !show_progress {
             bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -66,40 +57,11 @@ fn label_scene(
                 Err(_) => RunControl::Stop,
             }
         };
-        let data = run_labelling(&scene, &gripper, &config, seed, Some(&out), &mut control)?;
+        let report = label_file(&scene_path, &model, &config, seed, &out, &mut control)?;
         bar.finish_and_clear();
-        Ok(summary(&data, &config, &out, start.elapsed().as_secs_f64()))
+        Ok(report)
     })
-}
-
-/// The JSON summary of a finished run.
-fn summary(data: &LabelDataset, config: &LabelConfig, out: &std::path::Path, seconds: f64) -> String {
-    let n = data.candidates.len();
-    let mut reasons = serde_json::Map::new();
-    for (code, name) in REASON_NAMES.iter().enumerate() {
-        let count = data.labels.reasons.iter().filter(|&&r| r as usize == code).count();
-        reasons.insert(name.to_string(), count.into());
-    }
-    serde_json::json!({
-        "out": out.display().to_string(),
-        "scene": data.scene_id,
-        "method": data.method(),
-        "gripper": data.gripper,
-        "candidates": n,
-        "requested": config.candidates,
-        "trials": config.labels.trials,
-        "threshold": config.labels.threshold,
-        "positives": data.labels.labels.iter().filter(|&&l| l == 1).count(),
-        "reasons": reasons,
-        "seconds": seconds,
-        "ms_per_labelled_grasp": if n > 0 { 1e3 * seconds / n as f64 } else { 0.0 },
-        "threads": rayon::current_num_threads(),
-    })
-    .to_string()
-}
-
-fn parse_config(config_json: &str) -> Result<LabelConfig, Error> {
-    serde_json::from_str(config_json).map_err(|e| Error::Argument(format!("label config: {e}")))
+    .map(PyLabelReport)
 }
 
 /// A labelling run whose chunks are computed elsewhere (by Ray workers with
@@ -117,26 +79,20 @@ pub struct LabelPlan {
 impl LabelPlan {
     /// Plans the run: the same arguments as `label_scene` (no progress bar).
     #[new]
-    #[pyo3(signature = (scene_path, urdf, manifest, package_root, config_json, seed, out))]
-    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         scene_path: PathBuf,
-        urdf: PathBuf,
-        manifest: PathBuf,
-        package_root: Option<PathBuf>,
-        config_json: &str,
+        gripper: PyRef<'_, PyGripper>,
+        config: PyRef<'_, PyLabelConfig>,
         seed: u64,
         out: PathBuf,
     ) -> PyResult<Self> {
-        let config = parse_config(config_json)?;
-        let (c, o) = (config.clone(), out.clone());
+        let (c, o, model) = (config.0.clone(), out.clone(), gripper.model.clone());
         let job = run(py, move || {
             let scene = load_scene(&scene_path)?;
-            let gripper = GripperModel::load(&urdf, &manifest, package_root.as_deref())?;
-            Ok(LabelRun::plan(&scene, &gripper, &c, seed, Some(&o))?)
+            Ok(LabelRun::plan(&scene, &model, &c, seed, Some(&o))?)
         })?;
-        Ok(LabelPlan { run: Some(job), config, out, start: Instant::now() })
+        Ok(LabelPlan { run: Some(job), config: config.0.clone(), out, start: Instant::now() })
     }
 
     /// The chunks still to do, as (index, start, end) candidate ranges.
@@ -165,14 +121,15 @@ impl LabelPlan {
         Ok(())
     }
 
-    /// Writes the label file once every chunk is in; returns the summary JSON.
-    fn finish(&mut self, py: Python<'_>) -> PyResult<String> {
+    /// Writes the label file once every chunk is in; returns its report.
+    fn finish(&mut self, py: Python<'_>) -> PyResult<PyLabelReport> {
         let job = self.run.take().ok_or_else(finished)?;
         let (config, out, start) = (self.config.clone(), self.out.clone(), self.start);
         run(py, move || {
             let data = job.finish()?;
-            Ok(summary(&data, &config, &out, start.elapsed().as_secs_f64()))
+            Ok(LabelReport::new(&data, &config, &out, start.elapsed().as_secs_f64()))
         })
+        .map(PyLabelReport)
     }
 }
 
@@ -186,46 +143,32 @@ fn finished() -> Error {
     Error::Argument("the run is already finished".into())
 }
 
-/// The world a worker process built last, reused while its tasks stay on one scene (building
-/// one settles the scene, which costs as much as a few trials).
-type WorldCache = Mutex<Option<(String, Arc<GraspWorld>)>>;
-static WORLD: WorldCache = Mutex::new(None);
+/// The world this worker process built last (see `WorkerWorlds`).
+static WORLDS: WorkerWorlds = WorkerWorlds::new();
 
 /// Runs the trials of encoded candidates (`LabelPlan.candidates`), the first of which is
 /// candidate `first` of the run; returns their reason codes (N x K bytes). A Ray task.
 #[pyfunction]
-#[pyo3(signature = (scene_path, urdf, manifest, package_root, config_json, seed, candidates, first))]
-#[allow(clippy::too_many_arguments)]
 fn label_trials<'py>(
     py: Python<'py>,
     scene_path: PathBuf,
-    urdf: PathBuf,
-    manifest: PathBuf,
-    package_root: Option<PathBuf>,
-    config_json: &str,
+    gripper: PyRef<'py, PyGripper>,
+    config: PyRef<'py, PyLabelConfig>,
     seed: u64,
     candidates: Vec<u8>,
     first: usize,
 ) -> PyResult<Bound<'py, PyBytes>> {
-    let config = parse_config(config_json)?;
-    let key = format!("{}|{}|{}|{}", scene_path.display(), urdf.display(), manifest.display(), config_json);
+    let key = format!(
+        "{}|{}|{}|{}",
+        scene_path.display(),
+        gripper.urdf.display(),
+        gripper.manifest.display(),
+        json_text(&config.0)
+    );
+    let (config, model) = (config.0.clone(), gripper.model.clone());
     let codes = run(py, move || {
         let candidates = decode_candidates(&candidates)?;
-        let cached = WORLD.lock().ok().and_then(|w| w.as_ref().filter(|(k, _)| *k == key).map(|(_, w)| w.clone()));
-        let world = match cached {
-            Some(w) => w,
-            None => {
-                let scene = load_scene(&scene_path)?;
-                let gripper = GripperModel::load(&urdf, &manifest, package_root.as_deref())?;
-                config.validate()?;
-                let w = Arc::new(GraspWorld::new(&scene, &gripper, &config.trial)?);
-                if let Ok(mut slot) = WORLD.lock() {
-                    *slot = Some((key, w.clone()));
-                }
-                w
-            }
-        };
-        Ok(label_candidates(&world, &candidates, first, &config.labels, seed)?)
+        Ok(WORLDS.trials(&key, &scene_path, &model, &config, seed, &candidates, first)?)
     })?;
     Ok(PyBytes::new(py, &codes))
 }
@@ -235,5 +178,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(label_scene, m)?)?;
     m.add_function(wrap_pyfunction!(label_trials, m)?)?;
     m.add_class::<LabelPlan>()?;
+    m.add_class::<PyLabelConfig>()?;
+    m.add_class::<PyLabelReport>()?;
     Ok(())
 }

@@ -12,17 +12,37 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 mod detach;
 mod env;
 mod error;
+mod geometry;
 mod label;
 mod objects;
 mod reconstruct;
 mod scenes;
 mod sensing;
 mod sim;
+mod values;
+
+/// The core's constants that Python needs, defined once there.
+fn constants(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    use r2s2r_env::{grasp, sensing, stage};
+    m.add("BACKGROUND_ID", sensing::BACKGROUND_ID)?;
+    m.add("TABLE_ID", sensing::TABLE_ID)?;
+    m.add("MAX_DEPTH", sensing::MAX_DEPTH)?;
+    let labels = grasp::LabelParams::default();
+    m.add("LABEL_THRESHOLD", labels.threshold)?;
+    m.add("LABEL_TRIALS", labels.trials)?;
+    m.add("REASON_NAMES", grasp::REASON_NAMES.to_vec())?;
+    m.add("RECONSTRUCT_METHODS", stage::ReconstructMethod::NAMES.to_vec())?;
+    m.add("NOISE_MODELS", sensing::NoiseModel::NAMES.to_vec())?;
+    m.add("CAMERA_RIGS", sensing::CameraRig::NAMES.to_vec())?;
+    Ok(())
+}
 
 /// The native module `r2s2r._r2s2r`; the `r2s2r` package re-exports it by stage.
 #[pymodule]
 fn _r2s2r(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    constants(m)?;
+    geometry::register(m)?;
     error::register(m)?;
     label::register(m)?;
     env::register(m)?;

@@ -1,23 +1,25 @@
 //! `r2s2r.reconstruct`: replicas from observations, ConvONet training samples, shape metrics.
 
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use r2s2r_env::math::Point3;
-use r2s2r_env::mesh::{InsideTest, ShapeMetrics, ShapeMetricsParams, read_mesh};
-use r2s2r_env::objects::{ObjectModel, ObjectSet, ObjectSetParams, Split};
-use r2s2r_env::reconstruct::{
-    MiseParams, Normalization, OccupancyModel, OccupancySampleParams, ReconstructParams, RetrievalDatabase,
-    ShapeMethod, occupancy_samples, reconstruct_scene,
+use r2s2r_env::mesh::{InsideTest, read_mesh};
+use r2s2r_env::reconstruct::{Normalization, OccupancyModel, OccupancySampleParams};
+use r2s2r_env::scene::load_scene;
+use r2s2r_env::sensing::{RgbImage, scene_picture, write_png};
+use r2s2r_env::stage::{
+    ReconstructMethod, ReconstructReport, ReplicaJob, RetrievalSource, build_replica,
+    training_samples as training_samples_of,
 };
-use r2s2r_env::scene::{load_scene, load_scene_dir, save_scene};
-use r2s2r_env::sensing::{Observation, ObserveParams, RgbImage, observe_scene, scene_picture, write_png};
 
 use crate::detach::run;
 use crate::error::Error;
+use crate::sensing::PyObserveParams;
+use crate::values::value_class;
 
 /// A Python object with `encode(cloud)` and `decode(points) -> logits`, called with the GIL
 /// held only for the call itself. The first Python error is kept and reported after MISE.
@@ -66,54 +68,18 @@ impl OccupancyModel for PyModel {
     }
 }
 
-/// Databases built in this process, by their source: building one builds every object's mesh.
-static DATABASES: Mutex<Vec<(DatabaseKey, Arc<RetrievalDatabase>)>> = Mutex::new(Vec::new());
+value_class!(
+    /// What `reconstruct` built: the replica file, the scene, the method, notes, seconds per
+    /// stage, and per source object its cloud size, whether it is in the replica and (when
+    /// asked) Chamfer-L1, IoU, F-score and normal consistency against the truth.
+    PyReconstructReport(ReconstructReport) as "ReconstructReport", new: none
+);
 
-/// A database's source: train scenes, or the object set's train split, and objects per category.
-type DatabaseKey = (Option<PathBuf>, usize);
-
-fn cached_database(train_scenes: Option<PathBuf>, per_category: usize) -> Result<Arc<RetrievalDatabase>, Error> {
-    let key = (train_scenes, per_category);
-    if let Some((_, db)) = DATABASES.lock().unwrap().iter().find(|(k, _)| *k == key) {
-        return Ok(db.clone());
-    }
-    let db = Arc::new(database(key.0.clone(), key.1)?);
-    DATABASES.lock().unwrap().push((key, db.clone()));
-    Ok(db)
-}
-
-fn database(train_scenes: Option<PathBuf>, per_category: usize) -> Result<RetrievalDatabase, Error> {
-    let models: Vec<ObjectModel> = match train_scenes {
-        Some(dir) => {
-            let scenes = load_scene_dir(&dir)?;
-            let mut seen = std::collections::BTreeMap::new();
-            for s in &scenes {
-                for o in &s.objects {
-                    seen.entry(o.model.id.clone()).or_insert_with(|| (*o.model).clone());
-                }
-            }
-            seen.into_values().collect()
-        }
-        None => {
-            let set = ObjectSet::generate(&ObjectSetParams::default());
-            let mut count = std::collections::HashMap::new();
-            let recipes: Vec<_> = set
-                .split(Split::Train)
-                .filter(|r| {
-                    let c = count.entry(r.category()).or_insert(0usize);
-                    *c += 1;
-                    *c <= per_category
-                })
-                .collect();
-            recipes.iter().map(|r| r.build()).collect::<Result<_, _>>()?
-        }
-    };
-    Ok(RetrievalDatabase::new(models.iter()))
-}
-
-fn observe_params(noise: &str, level: f64, seed: u64) -> Result<ObserveParams, Error> {
-    Ok(ObserveParams { noise: crate::sensing::noise_model(noise)?, level, seed, ..ObserveParams::default() })
-}
+value_class!(
+    /// Where the retrieval baseline's database comes from: `train_scenes` (a scene folder) or
+    /// the object set's train split, `per_category` objects of each category.
+    PyRetrievalSource(RetrievalSource) as "RetrievalSource", new: default
+);
 
 /// Builds the replica of a scene from its observation (the paper's Algorithm 1) and writes it
 /// in the scene format to `out_dir`, atomically, with its meshes.
@@ -122,26 +88,20 @@ fn observe_params(noise: &str, level: f64, seed: u64) -> Result<ObserveParams, E
 ///     scene: the observed scene `.json` (its objects' categories and materials, and the
 ///         ground truth for method "gt").
 ///     observation: an `.npz` from `observe` of that scene, or None to observe it here with
-///         `noise`, `level` and `seed` on the default rig.
+///         `observe`.
 ///     method: "convonet" (needs `model`), "retrieval", "gt" or "hull".
 ///     out_dir: where the replica `.json` and `meshes/` go.
 ///     model: an object with `encode(cloud)` ((N, 3) float32, normalized) and
 ///         `decode(points)` ((M, 3) float32) returning (M,) float32 logits.
-///     train_scenes: scenes whose objects form the retrieval database (default: the object
-///         set's train split, `per_category` meshes of each category).
+///     retrieval: the retrieval database's source.
 ///     upsampling_steps: MISE refinements of the 32³ lattice (2 gives 128³).
-///     threshold: occupancy probability of the surface (default 0.2).
+///     threshold: occupancy probability of the surface.
 ///     cache_dir: where convex decompositions are cached.
 ///     metrics_points: surface and volume samples of the shape metrics; 0 = no metrics.
-///
-/// Returns:
-///     str: JSON with the replica path, its notes, `seconds` spent in reconstruction (clouds,
-///     model, MISE, isosurface, decomposition; not observing, saving or scoring), and per
-///     object its category, cloud size
-///     and (if asked) chamfer_l1, iou, fscore_1pct and normal_consistency against the truth.
+///     observe: how a missing observation is made.
 #[pyfunction]
-#[pyo3(signature = (scene, observation, method, out_dir, model=None, train_scenes=None, per_category=8,
-    upsampling_steps=2, threshold=0.2, cache_dir=None, metrics_points=100000, noise="kinect", level=1.0, seed=0))]
+#[pyo3(signature = (scene, observation, method, out_dir, model=None, retrieval=None,
+    upsampling_steps=None, threshold=None, cache_dir=None, metrics_points=0, observe=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn reconstruct(
     py: Python<'_>,
@@ -150,113 +110,36 @@ pub fn reconstruct(
     method: &str,
     out_dir: PathBuf,
     model: Option<Py<PyAny>>,
-    train_scenes: Option<PathBuf>,
-    per_category: usize,
-    upsampling_steps: u32,
-    threshold: f64,
+    retrieval: Option<PyRef<'_, PyRetrievalSource>>,
+    upsampling_steps: Option<u32>,
+    threshold: Option<f64>,
     cache_dir: Option<PathBuf>,
     metrics_points: usize,
-    noise: &str,
-    level: f64,
-    seed: u64,
-) -> PyResult<String> {
-    let method = method.to_string();
-    if !["convonet", "retrieval", "gt", "hull"].contains(&method.as_str()) {
-        return Err(Error::Argument(format!(
-            "method: unknown value {method:?} (expected convonet, retrieval, gt or hull)"
-        ))
-        .into());
+    observe: Option<PyRef<'_, PyObserveParams>>,
+) -> PyResult<PyReconstructReport> {
+    let method: ReconstructMethod = method.parse().map_err(Error::from)?;
+    let mut job = ReplicaJob::new(&scene, method, &out_dir);
+    job.observation = observation;
+    if let Some(o) = observe {
+        job.observe = o.0.clone();
     }
-    if method == "convonet" && model.is_none() {
-        return Err(Error::Argument("model: method convonet needs an occupancy model".into()).into());
+    if let Some(r) = retrieval {
+        job.retrieval = r.0.clone();
     }
-    let observe = observe_params(noise, level, seed)?;
+    let mise = &mut job.params.mise;
+    mise.upsampling_steps = upsampling_steps.unwrap_or(mise.upsampling_steps);
+    mise.threshold = threshold.unwrap_or(mise.threshold);
+    job.params.cache_dir = cache_dir;
+    job.metrics_points = metrics_points;
     let mut py_model = model.map(|m| PyModel { model: m, error: Mutex::new(None) });
     let result = run(py, || {
-        let s = load_scene(&scene)?;
-        let obs = match &observation {
-            Some(p) => Observation::read_npz(p)?,
-            None => observe_scene(&s, &observe)?,
-        };
-        let params = ReconstructParams {
-            mise: MiseParams { upsampling_steps, threshold, ..MiseParams::default() },
-            cache_dir: cache_dir.clone(),
-            ..ReconstructParams::default()
-        };
-        let db;
-        let mut m = match method.as_str() {
-            "gt" => ShapeMethod::GroundTruth,
-            "hull" => ShapeMethod::Hull,
-            "retrieval" => {
-                db = cached_database(train_scenes.clone(), per_category)?;
-                ShapeMethod::Retrieval(&db)
-            }
-            _ => ShapeMethod::Learned { name: "convonet".into(), model: py_model.as_mut().expect("checked") },
-        };
-        let t0 = std::time::Instant::now();
-        let (replica, report) = reconstruct_scene(&s, &obs, &mut m, &params)?;
-        let seconds = t0.elapsed().as_secs_f64();
-        let path = save_scene(&replica, &out_dir)?;
-        let mp = ShapeMetricsParams {
-            surface_points: metrics_points,
-            volume_points: metrics_points,
-            ..ShapeMetricsParams::default()
-        };
-        let objects: Vec<serde_json::Value> = s
-            .objects
-            .iter()
-            .enumerate()
-            .map(|(i, o)| {
-                let mut v = serde_json::json!({
-                    "object": o.model.id,
-                    "category": o.category().to_string(),
-                    "cloud_points": report.cloud_points[i],
-                    "in_replica": report.replica_index[i].is_some(),
-                });
-                if metrics_points > 0 {
-                    let truth = o.model.mesh.transformed(&o.pose);
-                    let metrics = match report.replica_index[i] {
-                        Some(j) => {
-                            let r = &replica.objects[j];
-                            ShapeMetrics::compare(&r.model.mesh.transformed(&r.pose), &truth, &mp)
-                        }
-                        None => ShapeMetrics { chamfer_l1: f64::NAN, iou: 0.0, fscore: 0.0, normal_consistency: 0.0 },
-                    };
-                    v["chamfer_l1"] = metrics.chamfer_l1.into();
-                    v["iou"] = metrics.iou.into();
-                    v["fscore_1pct"] = metrics.fscore.into();
-                    v["normal_consistency"] = metrics.normal_consistency.into();
-                }
-                v
-            })
-            .collect();
-        Ok(serde_json::json!({
-            "replica": path.display().to_string(),
-            "scene": s.id,
-            "method": replica_method(&replica),
-            "notes": report.notes,
-            "evaluated": report.evaluated,
-            "seconds": seconds,
-            "stage_seconds": {
-                "clouds": report.seconds.clouds,
-                "shape": report.seconds.shape,
-                "decompose": report.seconds.decompose,
-            },
-            "objects": objects,
-        })
-        .to_string())
+        let m = py_model.as_mut().map(|m| m as &mut dyn OccupancyModel);
+        Ok(build_replica(&job, m)?)
     });
-    if let Some(e) = py_model.and_then(|m| m.error.into_inner().unwrap()) {
+    if let Some(e) = py_model.and_then(|m| m.error.into_inner().unwrap_or_else(|e| e.into_inner())) {
         return Err(e);
     }
-    result
-}
-
-fn replica_method(s: &r2s2r_env::scene::Scene) -> String {
-    match &s.source {
-        r2s2r_env::scene::SceneSource::Replica { method, .. } => method.clone(),
-        _ => String::new(),
-    }
+    result.map(PyReconstructReport)
 }
 
 /// ConvONet training samples from scenes: per visible object, its noisy, partial,
@@ -265,59 +148,56 @@ fn replica_method(s: &r2s2r_env::scene::Scene) -> String {
 ///
 /// Args:
 ///     scenes: a directory of scene `.json` files (the train split).
-///     noise, level, seed: the depth noise of the default rig (scene k uses seed + k).
-///     cloud_points: points per cloud, drawn with replacement.
-///     query_points: labelled queries per object, half uniform in [-0.55, 0.55]³ (padding
-///         0.1), half near the surface.
+///     observe: the rig and depth noise; scene k uses seed `observe.seed + k`.
+///     cloud_points: points per cloud, drawn with replacement (default: the core's).
+///     query_points: labelled queries per object (default: the core's), half uniform in the
+///         padded cube, half near the surface.
 ///
 /// Returns:
 ///     dict: `clouds` (S, cloud_points, 3) float32, `points` (S, query_points, 3) float32,
 ///     `occupancy` (S, query_points) bool, `categories` list of str.
 #[pyfunction]
-#[pyo3(signature = (scenes, noise="kinect", level=1.0, seed=0, cloud_points=3000, query_points=4096))]
+#[pyo3(signature = (scenes, observe, cloud_points=None, query_points=None))]
 pub fn training_samples<'py>(
     py: Python<'py>,
     scenes: PathBuf,
-    noise: &str,
-    level: f64,
-    seed: u64,
-    cloud_points: usize,
-    query_points: usize,
+    observe: PyRef<'py, PyObserveParams>,
+    cloud_points: Option<usize>,
+    query_points: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let base = observe_params(noise, level, seed)?;
-    let params = OccupancySampleParams { cloud_points, query_points, ..OccupancySampleParams::default() };
-    let (clouds, points, occ, cats) = run(py, move || {
-        let scenes = load_scene_dir(&scenes)?;
-        let bar = crate::detach::progress(scenes.len(), "samples");
-        let mut out = (Vec::<f32>::new(), Vec::<f32>::new(), Vec::<bool>::new(), Vec::<String>::new());
-        for (k, s) in scenes.iter().enumerate() {
-            let seed_k = seed.wrapping_add(k as u64);
-            let obs = observe_scene(s, &ObserveParams { seed: seed_k, ..base.clone() })?;
-            for sample in occupancy_samples(s, &obs, &params, seed_k)? {
-                out.0.extend(sample.cloud.iter().flatten());
-                out.1.extend(sample.points.iter().flatten());
-                out.2.extend(sample.occupancy);
-                out.3.push(sample.category.to_string());
-            }
-            bar.inc(1);
-        }
+    let observe = observe.0.clone();
+    let mut params = OccupancySampleParams::default();
+    params.cloud_points = cloud_points.unwrap_or(params.cloud_points);
+    params.query_points = query_points.unwrap_or(params.query_points);
+    let (n_cloud, n_query) = (params.cloud_points, params.query_points);
+    let samples = run(py, move || {
+        let bar = crate::detach::progress(0, "samples");
+        let mut done = |k: usize, n: usize| {
+            bar.set_length(n as u64);
+            bar.set_position(k as u64);
+        };
+        let out = training_samples_of(&scenes, &observe, &params, &mut done)?;
         bar.finish_and_clear();
         Ok(out)
     })?;
-    let s = cats.len();
+    let s = samples.len();
+    let clouds: Vec<f32> = samples.iter().flat_map(|x| x.cloud.iter().flatten().copied()).collect();
+    let points: Vec<f32> = samples.iter().flat_map(|x| x.points.iter().flatten().copied()).collect();
+    let occ: Vec<bool> = samples.iter().flat_map(|x| x.occupancy.iter().copied()).collect();
+    let cats: Vec<String> = samples.iter().map(|x| x.category.to_string()).collect();
     let shape_err = |e: numpy::ndarray::ShapeError| Error::Argument(format!("sample arrays: {e}"));
     let d = PyDict::new(py);
     d.set_item(
         "clouds",
-        numpy::ndarray::Array3::from_shape_vec((s, cloud_points, 3), clouds).map_err(shape_err)?.into_pyarray(py),
+        numpy::ndarray::Array3::from_shape_vec((s, n_cloud, 3), clouds).map_err(shape_err)?.into_pyarray(py),
     )?;
     d.set_item(
         "points",
-        numpy::ndarray::Array3::from_shape_vec((s, query_points, 3), points).map_err(shape_err)?.into_pyarray(py),
+        numpy::ndarray::Array3::from_shape_vec((s, n_query, 3), points).map_err(shape_err)?.into_pyarray(py),
     )?;
     d.set_item(
         "occupancy",
-        numpy::ndarray::Array2::from_shape_vec((s, query_points), occ).map_err(shape_err)?.into_pyarray(py),
+        numpy::ndarray::Array2::from_shape_vec((s, n_query), occ).map_err(shape_err)?.into_pyarray(py),
     )?;
     d.set_item("categories", PyList::new(py, cats)?)?;
     Ok(d)
@@ -372,5 +252,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(training_samples, m)?)?;
     m.add_function(wrap_pyfunction!(mesh_contains, m)?)?;
     m.add_function(wrap_pyfunction!(show_replica, m)?)?;
+    m.add_class::<PyReconstructReport>()?;
+    m.add_class::<PyRetrievalSource>()?;
     Ok(())
 }

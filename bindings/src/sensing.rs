@@ -9,90 +9,57 @@ use pyo3::types::PyDict;
 use r2s2r_env::bench::{SensingBenchParams, bench_sensing as run_bench};
 use r2s2r_env::math::Point3;
 use r2s2r_env::sensing::{
-    Camera, CameraRig, GammaParams, GraspMark, KinectParams, NoiseModel, ObjectCloudParams, Observation, ObserveParams,
-    PointCloud, TsdfParams, estimate_normals as normals, grasp_picture, observe_scene, remove_radius_outliers,
-    remove_statistical_outliers, scene_picture, write_png,
+    Camera, CameraRig, GraspMark, NoiseModel, ObjectCloudParams, Observation, ObserveParams, PointCloud, TsdfParams,
+    estimate_normals as normals, grasp_picture, remove_radius_outliers, remove_statistical_outliers, scene_picture,
+    write_png,
 };
+use r2s2r_env::stage::{ObserveReport, observe_file};
 
 use crate::detach::run;
 use crate::error::Error;
+use crate::values::value_class;
 
-pub(crate) fn noise_model(noise: &str) -> Result<NoiseModel, Error> {
-    match noise {
-        "none" => Ok(NoiseModel::None),
-        "kinect" => Ok(NoiseModel::Kinect(KinectParams::default())),
-        "gamma" => Ok(NoiseModel::Gamma(GammaParams::default())),
-        other => Err(Error::Argument(format!("noise: unknown value {other:?} (expected none, kinect or gamma)"))),
+value_class!(
+    /// Where the cameras of an observation stand: `CameraRig("ring", count=6, radius=0.6,
+    /// height=0.5)`, `CameraRig("hemisphere", ...)` or `CameraRig("side")` (GIGA's single view).
+    PyCameraRig(CameraRig) as "CameraRig", new: kind, methods: {
+        /// The rig `kind` from the command line's settings: `count` cameras at horizontal
+        /// distance `radius` and height `height`, m (a hemisphere at the same distance from the
+        /// table centre; `side` ignores them).
+        #[staticmethod]
+        fn from_settings(kind: &str, count: usize, radius: f64, height: f64) -> PyResult<Self> {
+            Ok(PyCameraRig(CameraRig::from_settings(kind, count, radius, height).map_err(Error::from)?))
+        }
     }
-}
+);
 
-pub(crate) fn rig(rig: &str, cameras: usize, radius: f64, height: f64) -> Result<CameraRig, Error> {
-    match rig {
-        "ring" => Ok(CameraRig::Ring { count: cameras, radius, height }),
-        "hemisphere" => Ok(CameraRig::Hemisphere {
-            count: cameras,
-            radius: radius.hypot(height),
-            min_elevation: 30f64.to_radians(),
-            max_elevation: 75f64.to_radians(),
-        }),
-        "side" => Ok(CameraRig::SideView),
-        other => Err(Error::Argument(format!("rig: unknown value {other:?} (expected ring, hemisphere or side)"))),
-    }
-}
+value_class!(
+    /// Depth noise: `NoiseModel("none")`, `NoiseModel("kinect")` (SimKinect, the paper's) or
+    /// `NoiseModel("gamma")` (GIGA), each with its reference parameters as fields.
+    PyNoiseModel(NoiseModel) as "NoiseModel", new: kind
+);
 
-/// Observes a scene with posed depth cameras and writes depth, masks, intrinsics and
-/// extrinsics to an `.npz`, atomically. The same seed gives the same bytes.
-///
-/// Args:
-///     scene: a scene `.json` file.
-///     out: the `.npz` to write.
-///     cameras: number of cameras on the rig (ignored by the side view).
-///     noise: "none", "kinect" (SimKinect) or "gamma" (GIGA).
-///     level: noise strength, 0 = none, 1 = the reference model.
-///     seed: noise seed.
-///     rig: "ring", "hemisphere" or "side".
-///     radius, height: rig radius and camera height, m.
-///
-/// Returns:
-///     str: JSON with the views, image size and per-view valid pixel counts.
+value_class!(
+    /// How a scene is observed: the rig, the intrinsics, the noise, its level and seed.
+    PyObserveParams(ObserveParams) as "ObserveParams", new: default
+);
+
+value_class!(
+    /// What `observe` wrote: the file, the scene, the views, the image size, valid pixels per view.
+    PyObserveReport(ObserveReport) as "ObserveReport", new: none
+);
+
+/// Observes the scene file `scene` with `params` and writes depth, masks, intrinsics and
+/// extrinsics to the `.npz` `out`, atomically. The same seed gives the same bytes.
 #[pyfunction]
-#[pyo3(signature = (scene, out, cameras=6, noise="none", level=1.0, seed=0, rig="ring", radius=0.6, height=0.5))]
-#[allow(clippy::too_many_arguments)]
 pub fn observe(
     py: Python<'_>,
     scene: PathBuf,
     out: PathBuf,
-    cameras: usize,
-    noise: &str,
-    level: f64,
-    seed: u64,
-    rig: &str,
-    radius: f64,
-    height: f64,
-) -> PyResult<String> {
-    let params = ObserveParams {
-        rig: self::rig(rig, cameras, radius, height)?,
-        noise: noise_model(noise)?,
-        level,
-        seed,
-        ..ObserveParams::default()
-    };
-    run(py, move || {
-        let s = r2s2r_env::scene::load_scene(&scene)?;
-        let obs = observe_scene(&s, &params)?;
-        obs.write_npz(&out)?;
-        let valid: Vec<usize> = obs.depth.iter().map(|d| d.iter().filter(|z| **z > 0.0).count()).collect();
-        let c = &obs.cameras[0].intrinsics;
-        Ok(serde_json::json!({
-            "out": out.display().to_string(),
-            "scene": s.id,
-            "views": obs.views(),
-            "width": c.width,
-            "height": c.height,
-            "valid_pixels": valid,
-        })
-        .to_string())
-    })
+    params: PyRef<'_, PyObserveParams>,
+) -> PyResult<PyObserveReport> {
+    let params = params.0.clone();
+    run(py, move || Ok(observe_file(&scene, &out, &params)?)).map(PyObserveReport)
 }
 
 /// Reads an observation `.npz` into numpy arrays (moved, not copied, from Rust).
@@ -480,6 +447,10 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(radius_outliers, m)?)?;
     m.add_function(wrap_pyfunction!(bench_sensing, m)?)?;
     m.add_function(wrap_pyfunction!(observe, m)?)?;
+    m.add_class::<PyCameraRig>()?;
+    m.add_class::<PyNoiseModel>()?;
+    m.add_class::<PyObserveParams>()?;
+    m.add_class::<PyObserveReport>()?;
     m.add_function(wrap_pyfunction!(load_observation, m)?)?;
     m.add_function(wrap_pyfunction!(show_scene, m)?)?;
     m.add_function(wrap_pyfunction!(show_grasps, m)?)?;

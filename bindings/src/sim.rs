@@ -1,6 +1,7 @@
 //! `r2s2r.sim`: grasp trials in rapier and the peers' can-grasp benchmark.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
@@ -14,72 +15,127 @@ use r2s2r_env::sim::{
 
 use crate::detach::run;
 use crate::error::Error;
+use crate::values::{py_of, value_class};
 
-/// Runs one grasp trial on a saved scene and returns its outcome as JSON.
-///
-/// Args:
-///     scene_path: a scene JSON file.
-///     urdf, manifest: the gripper's URDF and manifest.json.
-///     package_root: folder that resolves package:// URIs (or None).
-///     pose: the grasp frame as 16 floats, a row-major 4x4 matrix (metres).
-///     width: opening, m.
-///     target: index of the target object in the scene.
-///     seed: planner noise seed.
-///     config_json: GraspConfig fields as a JSON object ("{}" for the defaults).
-///
-/// Returns:
-///     str: the Outcome as JSON (is_success, failure_reason, width, ...).
+value_class!(
+    /// How a grasp trial runs: pre-grasp distance, approach, squeeze, lift, shake, the collision
+    /// rule (`allow_contact`), and the planner's noise (`planner`).
+    PyGraspConfig(GraspConfig) as "GraspConfig", new: default
+);
+
+/// A gripper: a URDF, its manifest and the folder that resolves its `package://` URIs, loaded
+/// and checked once. Pickles as its three paths.
+#[pyclass(module = "r2s2r._r2s2r", name = "Gripper", frozen)]
+pub struct PyGripper {
+    /// The loaded model.
+    pub model: Arc<GripperModel>,
+    /// The URDF file.
+    pub urdf: PathBuf,
+    /// The manifest file.
+    pub manifest: PathBuf,
+    /// The folder of `package://` URIs.
+    pub package_root: Option<PathBuf>,
+}
+
+/// What a gripper pickles as: its URDF, manifest and package root.
+type GripperFiles = (PathBuf, PathBuf, Option<PathBuf>);
+
+#[pymethods]
+impl PyGripper {
+    /// Loads the gripper of `urdf` with `manifest`; `package_root` resolves `package://` URIs.
+    #[new]
+    #[pyo3(signature = (urdf, manifest, package_root=None))]
+    fn new(py: Python<'_>, urdf: PathBuf, manifest: PathBuf, package_root: Option<PathBuf>) -> PyResult<Self> {
+        let (u, m, r) = (urdf.clone(), manifest.clone(), package_root.clone());
+        let model = run(py, move || Ok(GripperModel::load(&u, &m, r.as_deref())?))?;
+        Ok(PyGripper { model: Arc::new(model), urdf, manifest, package_root })
+    }
+
+    /// The gripper's name (its manifest's).
+    #[getter]
+    fn name(&self) -> String {
+        self.model.manifest.name.clone()
+    }
+
+    /// The widest opening, m.
+    #[getter]
+    fn max_width(&self) -> f64 {
+        self.model.manifest.max_width
+    }
+
+    /// The URDF file.
+    #[getter]
+    fn urdf(&self) -> PathBuf {
+        self.urdf.clone()
+    }
+
+    /// The manifest file.
+    #[getter]
+    fn manifest(&self) -> PathBuf {
+        self.manifest.clone()
+    }
+
+    /// The folder that resolves `package://` URIs, if any.
+    #[getter]
+    fn package_root(&self) -> Option<PathBuf> {
+        self.package_root.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Gripper({:?}, {:?}, {:?})", self.urdf, self.manifest, self.package_root)
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, GripperFiles)> {
+        let g = slf.get();
+        Ok((slf.get_type().into_any(), (g.urdf.clone(), g.manifest.clone(), g.package_root.clone())))
+    }
+}
+
+/// Runs one grasp trial on a saved scene: the grasp frame `pose` (16 floats, a row-major 4x4
+/// matrix, metres; z approach, x closing), opening `width` (m), the index of the `target`
+/// object, the planner noise `seed` and the trial's `config`. Returns the outcome as a dict
+/// (`is_success`, `failure_reason`, the trial's measurements).
 #[pyfunction]
-#[pyo3(signature = (scene_path, urdf, manifest, package_root, pose, width, target, seed, config_json="{}"))]
+#[pyo3(signature = (scene_path, gripper, pose, width, target, seed, config=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate_grasp(
     py: Python<'_>,
     scene_path: PathBuf,
-    urdf: PathBuf,
-    manifest: PathBuf,
-    package_root: Option<PathBuf>,
+    gripper: PyRef<'_, PyGripper>,
     pose: Vec<f64>,
     width: f64,
     target: usize,
     seed: u64,
-    config_json: &str,
-) -> PyResult<String> {
-    let config: GraspConfig = serde_json::from_str(config_json).map_err(|e| Error::Argument(format!("config: {e}")))?;
-    run(py, move || {
+    config: Option<PyRef<'_, PyGraspConfig>>,
+) -> PyResult<Py<PyAny>> {
+    let config = config.map(|c| c.0.clone()).unwrap_or_default();
+    let model = gripper.model.clone();
+    let out = run(py, move || {
         let grasp = Grasp::from_row_major(&pose, width)?;
         let scene = load_scene(&scene_path)?;
-        let gripper = GripperModel::load(&urdf, &manifest, package_root.as_deref())?;
-        let out = run_trial(&scene, &gripper, &grasp, target, seed, &config)?;
-        Ok(serde_json::to_string(&out).expect("outcome serialises"))
-    })
+        let out = run_trial(&scene, &model, &grasp, target, seed, &config)?;
+        serde_json::to_value(&out).map_err(|e| Error::Argument(format!("outcome: {e}")))
+    })?;
+    py_of(py, &out)
 }
 
 /// For each grasp, whether the pre-shaped gripper passes through at least `min_points` observed
 /// points at the grasp pose or on its approach: the collision filter of a planner that sees only
-/// the depth cloud.
-///
-/// Args:
-///     urdf, manifest, package_root: the gripper.
-///     poses: G grasp frames, each 16 floats (row-major 4x4).
-///     widths: G openings, m.
-///     points: (N, 3) float64 observed cloud, world frame, m.
-///     min_points: points inside that count as a collision.
-///     config_json: GraspConfig fields (width_margin, pregrasp_distance).
+/// the depth cloud. `poses`: G grasp frames, each 16 floats (row-major 4x4); `widths`: G
+/// openings, m; `points`: (N, 3) float64 observed cloud, world frame, m; `config`: the trial's
+/// `width_margin` and `pregrasp_distance`.
 #[pyfunction]
-#[pyo3(signature = (urdf, manifest, package_root, poses, widths, points, min_points=3, config_json="{}"))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (gripper, poses, widths, points, min_points=3, config=None))]
 fn cloud_collisions(
     py: Python<'_>,
-    urdf: PathBuf,
-    manifest: PathBuf,
-    package_root: Option<PathBuf>,
+    gripper: PyRef<'_, PyGripper>,
     poses: Vec<Vec<f64>>,
     widths: Vec<f64>,
     points: PyReadonlyArray2<f64>,
     min_points: usize,
-    config_json: &str,
+    config: Option<PyRef<'_, PyGraspConfig>>,
 ) -> PyResult<Vec<bool>> {
-    let config: GraspConfig = serde_json::from_str(config_json).map_err(|e| Error::Argument(format!("config: {e}")))?;
+    let config = config.map(|c| c.0.clone()).unwrap_or_default();
     if poses.len() != widths.len() {
         return Err(Error::Argument(format!("poses, widths: {} poses for {} widths", poses.len(), widths.len())).into());
     }
@@ -88,6 +144,7 @@ fn cloud_collisions(
         return Err(Error::Argument(format!("points: shape {:?}, expected (N, 3)", a.shape())).into());
     }
     let cloud: Vec<Point3> = a.rows().into_iter().map(|r| Point3::new(r[0], r[1], r[2])).collect();
+    let model = gripper.model.clone();
     run(py, move || {
         let grasps = poses
             .iter()
@@ -95,9 +152,8 @@ fn cloud_collisions(
             .enumerate()
             .map(|(i, (p, &w))| Grasp::from_row_major(p, w).map_err(|e| Error::Argument(format!("poses[{i}]: {e}"))))
             .collect::<Result<Vec<_>, _>>()?;
-        let gripper = GripperModel::load(&urdf, &manifest, package_root.as_deref())?;
         config.validate()?;
-        Ok(run_cloud_collisions(&gripper, &config, &grasps, &cloud, min_points))
+        Ok(run_cloud_collisions(&model, &config, &grasps, &cloud, min_points))
     })
 }
 
@@ -123,5 +179,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_grasp, m)?)?;
     m.add_function(wrap_pyfunction!(bench_can_grasp, m)?)?;
     m.add_function(wrap_pyfunction!(cloud_collisions, m)?)?;
+    m.add_class::<PyGraspConfig>()?;
+    m.add_class::<PyGripper>()?;
     Ok(())
 }

@@ -3,7 +3,8 @@
 //!
 //! The modules follow the data flow of the design: [`objects`] make watertight [`mesh`]es,
 //! [`scene`] places them on a table and settles them with [`sim`] (rapier); [`sensing`] observes
-//! scenes and [`reconstruct`] turns the observations into replicas.
+//! scenes and [`reconstruct`] turns the observations into replicas; [`stage`] runs each stage
+//! from files to files with a report.
 //!
 //! # Naming scheme
 //! - Nouns are the paper's: `Scene`, `ObjectModel`, `ObjectSet`, `Category`.
@@ -26,6 +27,7 @@ pub mod scene;
 pub mod seed;
 pub mod sensing;
 pub mod sim;
+pub mod stage;
 mod union_find;
 
 /// The types most programs need, in one import.

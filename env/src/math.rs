@@ -51,3 +51,27 @@ pub fn tilt_angle(rotation: &UnitQuaternion) -> Real {
     let z = rotation * Vector3::z();
     z.z.clamp(-1.0, 1.0).acos()
 }
+
+/// The unit quaternion `[x, y, z, w]` of rotation matrix `r`, with `w ≥ 0` (one of the two
+/// quaternions of every rotation, so equal rotations give equal quaternions).
+pub fn quaternion_xyzw(r: &nalgebra::Matrix3<Real>) -> [Real; 4] {
+    let q = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(*r));
+    let s = if q.w < 0.0 { -1.0 } else { 1.0 };
+    [s * q.i, s * q.j, s * q.k, s * q.w]
+}
+
+/// The rotation matrix of the quaternion `[x, y, z, w]`, normalized first.
+pub fn rotation_of_xyzw(q: [Real; 4]) -> nalgebra::Matrix3<Real> {
+    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[3], q[0], q[1], q[2])).to_rotation_matrix().into_inner()
+}
+
+/// The rotation nearest `m` (the orthogonal polar factor, determinant +1): a network's float32
+/// frames are rotations only to about 1e-4, and the simulator checks orthonormality at 1e-6.
+pub fn nearest_rotation(m: &nalgebra::Matrix3<Real>) -> nalgebra::Matrix3<Real> {
+    let svd = m.svd(true, true);
+    let (Some(mut u), Some(vt)) = (svd.u, svd.v_t) else { return *m };
+    if (u * vt).determinant() < 0.0 {
+        u.column_mut(2).neg_mut();
+    }
+    u * vt
+}

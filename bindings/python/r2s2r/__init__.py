@@ -18,7 +18,7 @@ results. Errors arrive as ``ValueError`` (a bad argument), ``FileNotFoundError``
 
 import gymnasium as _gym
 
-from r2s2r import label, objects, reconstruct, scenes, sensing, sim
+from r2s2r import label, objects, reconstruct, scenes, sensing, shipped, sim
 from r2s2r._r2s2r import R2S2RError, __version__
 
 # Unversioned ids, so that gym.make("R2S2RGrasp") works as written and without a warning; the
@@ -33,4 +33,4 @@ for _id, _kwargs in (("R2S2RGrasp", {}), ("R2S2RClutterRemoval", {"clutter": Tru
             kwargs=_kwargs,
         )
 
-__all__ = ["R2S2RError", "__version__", "label", "objects", "reconstruct", "scenes", "sensing", "sim"]
+__all__ = ["R2S2RError", "__version__", "label", "objects", "reconstruct", "scenes", "sensing", "shipped", "sim"]

@@ -1,4 +1,5 @@
-"""Scale-out on Ray: labelling chunks and evaluation episodes as Ray tasks.
+"""Scale-out on Ray: labelling chunks as Ray tasks (``r2s2r_agents.distributed`` adds evaluation
+episodes on top of the same helpers).
 
 Ray is an optional extra (``pip install 'r2s2r[ray]'``); without it everything runs locally
 and ``--ray`` says how to install it. The driver samples a scene's candidates once (Rust
@@ -98,27 +99,24 @@ def materialize(bundle: dict) -> str:
     return os.fspath(root / bundle["entry"])
 
 
-def _label_chunk(scene, gripper, config_json, seed, candidates, first, fail_marker=None):
+def _label_chunk(scene, gripper, config, seed, candidates, first, fail_marker=None):
     """The Ray task: materialize the scene and gripper, run the chunk's trials, return codes."""
     if fail_marker is not None and not os.path.exists(fail_marker):
         # Test hook: the first attempt of this task dies like a killed worker, once.
         Path(fail_marker).write_text("killed once\n")
         os._exit(1)
     scene_path = materialize(scene)
-    urdf = materialize(gripper)
+    urdf = materialize(gripper["files"])
     root = os.path.dirname(urdf)
-    return _r2s2r.label_trials(
-        scene_path, urdf, os.path.join(root, "manifest.json"), root, config_json, int(seed), candidates, int(first)
-    )
+    g = _r2s2r.Gripper(urdf, os.path.join(root, gripper["manifest"]), root)
+    return _r2s2r.label_trials(scene_path, g, config, int(seed), candidates, int(first))
 
 
 def label(
     scene: str | os.PathLike,
     out: str | os.PathLike,
-    urdf: str,
-    manifest: str,
-    root: str,
-    config_json: str,
+    gripper: _r2s2r.Gripper,
+    config: _r2s2r.LabelConfig,
     seed: int,
     address: str = "local",
     progress: bool = True,
@@ -129,16 +127,18 @@ def label(
     ``fail_once=(chunk, marker)`` (tests only): that chunk's first attempt kills its worker,
     leaving the file ``marker`` as the record that it did."""
     ray = connect(address)
-    plan = _r2s2r.LabelPlan(os.fspath(scene), urdf, manifest, root, config_json, int(seed), os.fspath(out))
+    plan = _r2s2r.LabelPlan(os.fspath(scene), gripper, config, int(seed), os.fspath(out))
     missing = plan.missing()
     if missing:
         scene_ref = ray.put(bundle_scene(scene))
-        gripper_ref = ray.put(bundle_folder(root, os.path.relpath(urdf, root)))
+        root = os.fspath(gripper.package_root or os.path.dirname(gripper.urdf))
+        files = bundle_folder(root, os.path.relpath(gripper.urdf, root))
+        gripper_ref = ray.put({"files": files, "manifest": os.path.relpath(gripper.manifest, root)})
         task = ray.remote(max_retries=3, runtime_env=WORKER_ENV)(_label_chunk)
         pending = {}
         for index, start, end in missing:
             fm = fail_once[1] if fail_once is not None and index == fail_once[0] else None
-            ref = task.remote(scene_ref, gripper_ref, config_json, seed, plan.candidates(start, end), start, fm)
+            ref = task.remote(scene_ref, gripper_ref, config, seed, plan.candidates(start, end), start, fm)
             pending[ref] = index
         while pending:
             done, _ = ray.wait(list(pending), num_returns=1)
@@ -149,43 +149,4 @@ def label(
                 print(f"\r  labelling on Ray [{d}/{n}]", end="", file=sys.stderr, flush=True)
         if progress:
             print(file=sys.stderr)
-    return json.loads(plan.finish())
-
-
-def _evaluate_episode(scenes_bundle, network, checkpoint, eval_fields, sid, seed):
-    """The Ray task of one evaluation episode: its rows."""
-    from r2s2r.reconstruct import import_agents
-
-    import_agents()
-    from agents import evaluate as ev
-    from agents import pipeline
-
-    folder = os.path.dirname(materialize(scenes_bundle))
-    ck = materialize(checkpoint)
-    policy = pipeline.labels_policy(ck) if network == "labels" else pipeline.policy(network, ck)
-    args = ev.EvalArgs(**{**eval_fields, "scenes": folder, "scene_ids": [sid], "seeds": [seed], "progress": False})
-    return ev.evaluate(policy, args)
-
-
-def evaluate(network: str, checkpoint: str, eval_args, address: str = "local") -> list[dict]:
-    """Rows of ``agents.evaluate.evaluate`` with each (scene, seed) episode a Ray task, in the
-    order a local run gives them."""
-    from dataclasses import asdict
-
-    from agents.evaluate import scene_objects
-
-    ray = connect(address)
-    folder = Path(eval_args.scenes)
-    ids = eval_args.scene_ids or sorted(scene_objects(os.fspath(folder)))
-    files = {}
-    for p in sorted(folder.glob("*.json")):
-        files.update(bundle_scene(p)["files"])
-    # Any scene file names the folder; the workers need the folder.
-    entry = next(n for n in sorted(files) if "/" not in n and n.endswith(".json"))
-    scenes_ref = ray.put({"entry": entry, "files": files})
-    name = Path(checkpoint).name
-    ck_ref = ray.put({"entry": name, "files": {name: Path(checkpoint).read_bytes()}})
-    fields = {k: v for k, v in asdict(eval_args).items() if k not in ("scenes", "scene_ids", "seeds", "progress")}
-    task = ray.remote(max_retries=3)(_evaluate_episode)
-    refs = [task.remote(scenes_ref, network, ck_ref, fields, sid, s) for sid in ids for s in eval_args.seeds]
-    return [row for rows in ray.get(refs) for row in rows]
+    return plan.finish().to_dict()

@@ -1,8 +1,8 @@
 """Grasp labels by physics: candidates sampled on a scene or replica, K noisy trials each.
 
 A candidate is positive when its mean success over ``trials`` executions with planner noise is
-at least ``threshold`` (the paper's 0.7; ``trials=1`` is its one-trial ablation). The result is
-one ``.npz`` per scene; :func:`load_labels` reads it. An interrupted run (Ctrl-C) keeps its
+at least ``threshold`` (``r2s2r.LABEL_THRESHOLD``, the paper's 0.7; ``trials=1`` is its one-trial
+ablation). The result is one ``.npz`` per scene; :func:`load_labels` reads it. An interrupted run (Ctrl-C) keeps its
 finished chunks in ``OUT.partial/`` and resumes from them when run again with the same inputs.
 
 Arrays of a label file (N candidates, K trials):
@@ -32,71 +32,69 @@ import os
 import numpy as np
 
 from r2s2r import _r2s2r
-from r2s2r.sim import gripper_files
+from r2s2r._r2s2r import CameraRig, Gripper, LabelConfig, NoiseModel
+from r2s2r.sim import load_gripper
 
 SAMPLERS = {"antipodal": ["antipodal"], "vgn": ["vgn"], "mixed": ["antipodal", "vgn"]}
-NOISE = {"none": {"kind": "none"}, "kinect": {"kind": "kinect"}, "gamma": {"kind": "gamma"}}
 
 
 def label_config(
-    candidates: int = 1000,
-    trials: int = 5,
-    threshold: float = 0.7,
+    candidates: int | None = None,
+    trials: int | None = None,
+    threshold: float | None = None,
     sampler: str = "antipodal",
-    cameras: int = 6,
-    noise: str = "kinect",
-    level: float = 1.0,
-    chunk: int = 50,
+    cameras: int | None = None,
+    noise: str | None = None,
+    level: float | None = None,
+    chunk: int | None = None,
     **trial,
-) -> dict:
-    """The ``LabelConfig`` JSON object for these settings; ``trial`` holds ``GraspConfig`` fields
-    (``lift_height``, ``planner={"noise_scale": 0}``, ...)."""
+) -> LabelConfig:
+    """The :class:`LabelConfig` of these settings, the core's defaults for those left out
+    (1000 candidates, ``LABEL_TRIALS`` trials, ``LABEL_THRESHOLD``, the default rig of 6
+    cameras with SimKinect noise); ``trial`` holds ``GraspConfig`` fields (``lift_height``,
+    ``planner={"noise_scale": 0}``, ...)."""
     if sampler not in SAMPLERS:
         raise ValueError(f"sampler: {sampler!r} is not one of {sorted(SAMPLERS)}")
-    if noise not in NOISE:
-        raise ValueError(f"noise: {noise!r} is not one of {sorted(NOISE)}")
-    return {
-        "candidates": int(candidates),
-        "labels": {"trials": int(trials), "threshold": float(threshold)},
-        "sampling": {"samplers": SAMPLERS[sampler]},
-        "observe": {
-            "rig": {"kind": "ring", "count": int(cameras), "radius": 0.6, "height": 0.5},
-            "noise": NOISE[noise],
-            "level": float(level),
-        },
-        "chunk": int(chunk),
-        "trial": trial,
-    }
+    config = LabelConfig()
+    labels = {k: v for k, v in (("trials", trials), ("threshold", threshold)) if v is not None}
+    observe = config.observe
+    if cameras is not None:
+        observe["rig"] = CameraRig(count=int(cameras)).to_dict()
+    if noise is not None:
+        observe["noise"] = NoiseModel(noise).to_dict()
+    if level is not None:
+        observe["level"] = float(level)
+    top = {k: v for k, v in (("candidates", candidates), ("chunk", chunk)) if v is not None}
+    return config.replace(labels=labels, sampling={"samplers": SAMPLERS[sampler]}, observe=observe, trial=trial, **top)
 
 
 def label(
     scene: str | os.PathLike,
     out: str | os.PathLike,
-    gripper: str | os.PathLike = "panda",
+    gripper: str | os.PathLike | Gripper = "panda",
     seed: int = 0,
     progress: bool = True,
     ray: str | None = None,
+    config: LabelConfig | None = None,
     **settings,
 ) -> dict:
     """Label ``scene`` (a scene or replica JSON) with ``gripper`` and write ``out`` (.npz).
 
-    ``settings`` are those of :func:`label_config`. With ``ray`` (``"local"``, ``"auto"`` or a
-    cluster address) the chunks run as Ray tasks and the file has the same bytes. Returns a
-    summary: candidates, positives, counts per trial outcome, seconds and milliseconds per
-    labelled grasp.
+    ``config`` is a :class:`LabelConfig`, or ``settings`` are those of :func:`label_config`.
+    With ``ray`` (``"local"``, ``"auto"`` or a cluster address) the chunks run as Ray tasks and
+    the file has the same bytes. Returns the :class:`LabelReport` as a dict: candidates,
+    positives, counts per trial outcome, seconds and milliseconds per labelled grasp.
     """
-    urdf, manifest, root = gripper_files(gripper)
-    config = label_config(**settings)
+    g = load_gripper(gripper)
+    if config is None:
+        config = label_config(**settings)
+    elif settings:
+        raise ValueError(f"label: give config or settings, not both (settings {sorted(settings)})")
     if ray is not None:
         from r2s2r import distributed
 
-        return distributed.label(
-            scene, out, urdf, manifest, root, json.dumps(config), int(seed), address=ray, progress=progress
-        )
-    text = _r2s2r.label_scene(
-        os.fspath(scene), urdf, manifest, root, json.dumps(config), int(seed), os.fspath(out), bool(progress)
-    )
-    return json.loads(text)
+        return distributed.label(scene, out, g, config, int(seed), address=ray, progress=progress)
+    return _r2s2r.label_scene(os.fspath(scene), g, config, int(seed), os.fspath(out), bool(progress)).to_dict()
 
 
 def load_labels(path: str | os.PathLike) -> dict:

@@ -7,51 +7,44 @@ Rust with the GIL released; a torch ConvONet answers MISE's batched occupancy qu
 
 from __future__ import annotations
 
-import json
 import os
-import sys
-from pathlib import Path
+from importlib.metadata import entry_points
+from typing import Protocol
 
 import numpy as np
 
 from r2s2r import _r2s2r
+from r2s2r._r2s2r import RECONSTRUCT_METHODS, RetrievalSource
+from r2s2r.sensing import observe_params
 
-METHODS = ("convonet", "retrieval", "gt", "hull")
-
-
-def repo_root() -> Path:
-    """The checkout this package was installed from (``maturin develop``)."""
-    return Path(__file__).resolve().parents[3]
+#: The reconstruction methods, by the names the core accepts.
+METHODS = tuple(RECONSTRUCT_METHODS)
 
 
-def default_checkpoint() -> Path:
-    """The shipped ConvONet checkpoint, ``scenes/models/convonet.pt``."""
-    return repo_root() / "scenes" / "models" / "convonet.pt"
+class OccupancyModel(Protocol):
+    """What ``method="convonet"`` needs of a network: MISE calls ``encode`` once per object with
+    its normalized cloud ((N, 3) float32, Algorithm 2's unit cube), then ``decode`` with batches
+    of query points ((M, 3) float32) and takes their occupancy logits ((M,) float32)."""
+
+    def encode(self, cloud: np.ndarray) -> None: ...
+
+    def decode(self, points: np.ndarray) -> np.ndarray: ...
 
 
-def import_agents():
-    """Make the checkout's ``agents`` package (the torch side) importable."""
-    try:
-        import agents  # noqa: F401
-    except ImportError:
-        sys.path.insert(0, str(repo_root()))
+#: Entry-point group of named occupancy models: ``name = "module:factory"``, where
+#: ``factory(checkpoint: str | None) -> OccupancyModel`` (``r2s2r-agents`` registers ``convonet``).
+OCCUPANCY_ENTRY_POINTS = "r2s2r.occupancy"
 
 
-def _agents():
-    import_agents()
-    import agents.convonet.occupancy as occupancy
-
-    return occupancy
-
-
-def occupancy_model(checkpoint: str | os.PathLike | None = None, threads: int | None = 1):
-    """The ConvONet of ``checkpoint`` (default: the shipped one) as an ``encode``/``decode`` model,
-    on ``threads`` torch threads (default 1: on shared cores more threads ran slower)."""
-    occ = _agents()
-    path = Path(checkpoint) if checkpoint is not None else default_checkpoint()
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: no ConvONet checkpoint (train one with `r2s2r train convonet`)")
-    return occ.ConvONetOccupancy(occ.load(path), threads=threads)
+def occupancy_model(checkpoint: str | os.PathLike | None = None, name: str = "convonet") -> OccupancyModel:
+    """The registered occupancy model ``name`` loaded from ``checkpoint`` (default: its shipped one)."""
+    found = {ep.name: ep for ep in entry_points(group=OCCUPANCY_ENTRY_POINTS)}
+    if name not in found:
+        raise ValueError(
+            f"method {name}: no occupancy model {name!r} is installed (entry points {OCCUPANCY_ENTRY_POINTS}: "
+            f"{sorted(found) or 'none'}); pip install r2s2r-agents, or pass model= an object with encode/decode"
+        )
+    return found[name].load()(None if checkpoint is None else os.fspath(checkpoint))
 
 
 def reconstruct(
@@ -60,12 +53,12 @@ def reconstruct(
     *,
     method: str = "convonet",
     observation: str | os.PathLike | None = None,
-    model=None,
+    model: OccupancyModel | None = None,
     checkpoint: str | os.PathLike | None = None,
     train_scenes: str | os.PathLike | None = None,
-    per_category: int = 8,
-    upsampling_steps: int = 2,
-    threshold: float = 0.2,
+    per_category: int | None = None,
+    upsampling_steps: int | None = None,
+    threshold: float | None = None,
     cache_dir: str | os.PathLike | None = None,
     metrics_points: int = 0,
     noise: str = "kinect",
@@ -76,32 +69,35 @@ def reconstruct(
 
     ``observation`` is an ``.npz`` from ``r2s2r observe`` of that scene; without it the scene
     is observed here (default rig, ``noise``, ``level``, ``seed``). ``method`` is one of
-    ``convonet`` (``model``, or the ConvONet of ``checkpoint``, default the shipped one),
-    ``retrieval`` (database: the objects of ``train_scenes``, or ``per_category`` train-split
-    objects per category), ``gt`` or ``hull``. With ``metrics_points`` > 0 each object is
-    scored against the ground truth. Returns the summary (replica path, notes, per object).
+    ``convonet`` (``model``, any :class:`OccupancyModel`, or the installed ConvONet of
+    ``checkpoint``, default the shipped one), ``retrieval`` (database: the objects of
+    ``train_scenes``, or ``per_category`` train-split objects per category), ``gt`` or ``hull``.
+    ``upsampling_steps`` and ``threshold`` (MISE) default to the core's. With ``metrics_points``
+    > 0 each object is scored against the ground truth. Returns the :class:`ReconstructReport`
+    as a dict (replica path, notes, seconds, per object).
     """
     if method not in METHODS:
         raise ValueError(f"method: unknown value {method!r} (expected one of {', '.join(METHODS)})")
     if method == "convonet" and model is None:
         model = occupancy_model(checkpoint)
-    text = _r2s2r.reconstruct(
+    retrieval = RetrievalSource(
+        train_scenes=None if train_scenes is None else os.fspath(train_scenes),
+        **({} if per_category is None else {"per_category": int(per_category)}),
+    )
+    report = _r2s2r.reconstruct(
         os.fspath(scene),
         None if observation is None else os.fspath(observation),
         method,
         os.fspath(out_dir),
         model=model,
-        train_scenes=None if train_scenes is None else os.fspath(train_scenes),
-        per_category=int(per_category),
-        upsampling_steps=int(upsampling_steps),
-        threshold=float(threshold),
+        retrieval=retrieval,
+        upsampling_steps=None if upsampling_steps is None else int(upsampling_steps),
+        threshold=None if threshold is None else float(threshold),
         cache_dir=None if cache_dir is None else os.fspath(cache_dir),
         metrics_points=int(metrics_points),
-        noise=noise,
-        level=float(level),
-        seed=int(seed),
+        observe=observe_params(noise=noise, level=level, seed=seed),
     )
-    return json.loads(text)
+    return report.to_dict()
 
 
 def training_samples(
@@ -110,15 +106,19 @@ def training_samples(
     noise: str = "kinect",
     level: float = 1.0,
     seed: int = 0,
-    cloud_points: int = 3000,
-    query_points: int = 4096,
+    cloud_points: int | None = None,
+    query_points: int | None = None,
 ) -> dict:
-    """ConvONet samples of every object in the scenes of directory ``scenes``: ``clouds``
-    (S, cloud_points, 3), ``points`` (S, query_points, 3) float32 in each object's normalized
-    frame (the first half uniform in the padded cube, the rest near the surface), ``occupancy``
-    (S, query_points) bool, ``categories``."""
+    """ConvONet samples of every object in the scenes of directory ``scenes`` (scene k observed
+    on the default rig with seed + k): ``clouds`` (S, cloud_points, 3), ``points``
+    (S, query_points, 3) float32 in each object's normalized frame (the first half uniform in
+    the padded cube, the rest near the surface), ``occupancy`` (S, query_points) bool,
+    ``categories``. The point counts default to the core's (3000 and 4096)."""
     return _r2s2r.training_samples(
-        os.fspath(scenes), noise, float(level), int(seed), int(cloud_points), int(query_points)
+        os.fspath(scenes),
+        observe_params(noise=noise, level=level, seed=seed),
+        None if cloud_points is None else int(cloud_points),
+        None if query_points is None else int(query_points),
     )
 
 

@@ -2,50 +2,53 @@
 
 from __future__ import annotations
 
-import json
 import os
 
 import numpy as np
 
 from r2s2r import _r2s2r
+from r2s2r._r2s2r import TABLE_ID, CameraRig, NoiseModel, ObserveParams
 
 
-def observe(
-    scene: str | os.PathLike,
-    out: str | os.PathLike,
+def observe_params(
     *,
-    cameras: int = 6,
+    cameras: int | None = None,
     noise: str = "none",
     level: float = 1.0,
     seed: int = 0,
     rig: str = "ring",
-    radius: float = 0.6,
-    height: float = 0.5,
-) -> dict:
-    """Render depth and instance masks of ``scene`` from a camera rig and write them to ``out`` (.npz).
-
-    ``noise`` is "none", "kinect" (SimKinect: pixel shift, 1/8-pixel disparity quantization,
-    dot-pattern holes) or "gamma" (GIGA); ``level`` scales it (0 = none). ``rig`` is "ring",
-    "hemisphere" (``cameras`` around the table centre at ``radius`` and ``height`` metres) or "side"
-    (VGN/GIGA's single side view). Returns a summary.
-    """
-    text = _r2s2r.observe(
-        os.fspath(scene),
-        os.fspath(out),
-        int(cameras),
-        noise,
-        float(level),
-        int(seed),
+    radius: float | None = None,
+    height: float | None = None,
+) -> ObserveParams:
+    """The :class:`ObserveParams` of these settings: ``rig`` "ring" or "hemisphere" (``cameras``
+    around the table centre at ``radius`` and ``height`` metres; left out, the core's default
+    ring's) or "side" (VGN/GIGA's single side view); ``noise`` "none", "kinect" (SimKinect: pixel
+    shift, 1/8-pixel disparity quantization, dot-pattern holes) or "gamma" (GIGA), scaled by
+    ``level`` (0 = none)."""
+    ring = CameraRig()
+    rig_value = CameraRig.from_settings(
         rig,
-        float(radius),
-        float(height),
+        ring.count if cameras is None else int(cameras),
+        ring.radius if radius is None else float(radius),
+        ring.height if height is None else float(height),
     )
-    return json.loads(text)
+    return ObserveParams(rig=rig_value, noise=NoiseModel(noise), level=float(level), seed=int(seed))
+
+
+def observe(scene: str | os.PathLike, out: str | os.PathLike, params: ObserveParams | None = None, **settings) -> dict:
+    """Render depth and instance masks of ``scene`` and write them to ``out`` (.npz), atomically;
+    the same seed gives the same bytes. ``params`` is an :class:`ObserveParams`, or ``settings``
+    are those of :func:`observe_params`. Returns the :class:`ObserveReport` as a dict."""
+    if params is None:
+        params = observe_params(**settings)
+    elif settings:
+        raise ValueError(f"observe: give params or settings, not both (settings {sorted(settings)})")
+    return _r2s2r.observe(os.fspath(scene), os.fspath(out), params).to_dict()
 
 
 def load(path: str | os.PathLike) -> dict:
     """Read an observation: ``depth`` float32 (K, H, W) m, ``masks`` uint16 (K, H, W)
-    (0 background, 65535 table, i + 1 object i), ``intrinsics`` (K, 3, 3), ``extrinsics`` (K, 4, 4)
+    (0 background, ``TABLE_ID`` 65535 table, i + 1 object i), ``intrinsics`` (K, 3, 3), ``extrinsics`` (K, 4, 4)
     camera-to-world in OpenCV axes."""
     return _r2s2r.load_observation(os.fspath(path))
 
@@ -162,7 +165,7 @@ def object_clouds(
         raise ValueError("masks: the observation has none")
     if objects is None:
         ids = np.unique(masks)
-        ids = ids[(ids != 0) & (ids != 65535)]
+        ids = ids[(ids != 0) & (ids != TABLE_ID)]
         objects = int(ids.max()) if len(ids) else 0
     return _r2s2r.object_clouds(depth, masks, k, t, int(objects), float(voxel), int(nb_neighbors), float(std_ratio))
 

@@ -1,6 +1,7 @@
 """Grasp trials in rapier: plan, approach, close with force-limited motors, lift, judge.
 
-A gripper is a folder with one ``*.urdf`` and a ``manifest.json`` (see ``scenes/grippers``).
+A gripper is a folder with one ``*.urdf`` and a ``manifest.json`` (the shipped ones are in
+``r2s2r.shipped.grippers()``), loaded as a :class:`Gripper`.
 
 Failure reasons (``outcome["failure_reason"]``):
 
@@ -15,80 +16,78 @@ Failure reasons (``outcome["failure_reason"]``):
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
 import numpy as np
 
-from r2s2r import _r2s2r
+from r2s2r import _r2s2r, shipped
+from r2s2r._r2s2r import GraspConfig, Gripper
 
-SHIPPED = Path(__file__).resolve().parents[3] / "scenes" / "grippers"
+
+def gripper_folder(gripper: str | os.PathLike) -> Path:
+    """The folder of a gripper: a folder path, else a shipped gripper's name (or one under
+    ``$R2S2R_GRIPPERS``)."""
+    folder = Path(gripper)
+    return folder if folder.is_dir() else shipped.grippers() / str(gripper)
 
 
 def gripper_files(gripper: str | os.PathLike) -> tuple[str, str, str]:
     """(urdf, manifest, package_root) of a shipped gripper name or of a gripper folder."""
-    folder = Path(gripper)
-    if not folder.is_dir():
-        folder = Path(os.environ.get("R2S2R_GRIPPERS", SHIPPED)) / str(gripper)
+    folder = gripper_folder(gripper)
     urdfs = sorted(folder.glob("*.urdf"))
     if not urdfs:
         raise FileNotFoundError(f"gripper {gripper!r}: no *.urdf in {folder}")
     return os.fspath(urdfs[0]), os.fspath(folder / "manifest.json"), os.fspath(folder)
 
 
+def load_gripper(gripper: str | os.PathLike | Gripper) -> Gripper:
+    """A :class:`Gripper` from a shipped name or a folder with one URDF and a ``manifest.json``."""
+    if isinstance(gripper, Gripper):
+        return gripper
+    return Gripper(*gripper_files(gripper))
+
+
 def simulate_grasp(
     scene_path: str | os.PathLike,
-    gripper: str | os.PathLike,
+    gripper: str | os.PathLike | Gripper,
     pose,
     width: float,
     target: int,
     seed: int = 0,
-    **config,
+    config: GraspConfig | None = None,
+    **fields,
 ) -> dict:
     """Run one grasp trial on a saved scene.
 
     ``pose`` is the grasp frame as a 4x4 matrix (float, metres; z = approach, x = closing);
-    ``width`` the opening in metres; ``config`` any ``GraspConfig`` field (``lift_height``,
-    ``shake_cycles``, ``planner={"noise_scale": 0}``, ...). Returns the outcome dict with
-    ``is_success`` and ``failure_reason``.
+    ``width`` the opening in metres; ``config`` a :class:`GraspConfig`, or ``fields`` some of
+    its fields (``lift_height``, ``shake_cycles``, ``planner={"noise_scale": 0}``, ...).
+    Returns the outcome dict with ``is_success`` and ``failure_reason``.
     """
-    urdf, manifest, root = gripper_files(gripper)
     m = np.asarray(pose, dtype=np.float64)
     if m.shape != (4, 4):
         raise ValueError(f"pose: expected a 4x4 matrix, got shape {m.shape}")
-    text = _r2s2r.simulate_grasp(
-        os.fspath(scene_path),
-        urdf,
-        manifest,
-        root,
-        m.ravel().tolist(),
-        float(width),
-        int(target),
-        int(seed),
-        json.dumps(config),
+    config = (config or GraspConfig()).replace(**fields)
+    return _r2s2r.simulate_grasp(
+        os.fspath(scene_path), load_gripper(gripper), m.ravel().tolist(), float(width), int(target), int(seed), config
     )
-    return json.loads(text)
 
 
-def cloud_collisions(gripper: str | os.PathLike, poses, widths, points, min_points: int = 3, **config) -> np.ndarray:
+def cloud_collisions(
+    gripper: str | os.PathLike | Gripper, poses, widths, points, min_points: int = 3, **fields
+) -> np.ndarray:
     """For each grasp (``poses`` (G,4,4), ``widths`` (G,)), whether the pre-shaped gripper passes
     through at least ``min_points`` of the observed cloud ``points`` (N,3) at the grasp pose or on
-    its approach: what a planner that sees only the depth can avoid. ``config``: ``GraspConfig``
+    its approach: what a planner that sees only the depth can avoid. ``fields``: ``GraspConfig``
     fields (``width_margin``, ``pregrasp_distance``). Each pose's 3x3 block is replaced by its
     nearest rotation, so float32 frames from a network are accepted. Returns bool (G,)."""
-    urdf, manifest, root = gripper_files(gripper)
     m = np.array(poses, dtype=np.float64).reshape(-1, 4, 4)
-    # A network's float32 frames are rotations only to about 1e-4; take the nearest rotation.
-    u, _, vt = np.linalg.svd(m[:, :3, :3])
-    fix = np.where(np.linalg.det(u @ vt) < 0, -1.0, 1.0)
-    u[:, :, 2] *= fix[:, None]
-    m[:, :3, :3] = u @ vt
-    p = m.reshape(-1, 16)
+    m[:, :3, :3] = _r2s2r.nearest_rotations(np.ascontiguousarray(m[:, :3, :3]))
     w = np.asarray(widths, dtype=np.float64).ravel()
     pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
     hit = _r2s2r.cloud_collisions(
-        urdf, manifest, root, p.tolist(), w.tolist(), pts, int(min_points), json.dumps(config)
+        load_gripper(gripper), m.reshape(-1, 16).tolist(), w.tolist(), pts, int(min_points), GraspConfig(**fields)
     )
     return np.asarray(hit, dtype=bool)
 

@@ -1,3 +1,4 @@
+use std::ops::RangeInclusive;
 use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
@@ -7,6 +8,26 @@ use crate::math::Real;
 use crate::scene::SceneParams;
 use crate::sensing::{CameraRig, Intrinsics, NoiseModel, TsdfParams};
 use crate::sim::GraspConfig;
+
+/// The scene set an env loads unless told otherwise: the package's shipped set, which the
+/// caller resolves to a folder (the core never guesses where a package put its data).
+pub const DEFAULT_SCENES: &str = "default";
+
+/// The split of the scene set an env samples from unless told otherwise ([`super::SceneSet::load`]).
+pub const DEFAULT_SPLIT: &str = "test";
+
+/// The gripper an env grasps with unless told otherwise: a shipped gripper's folder name.
+pub const DEFAULT_GRIPPER: &str = "panda";
+
+/// Width and height of each of the two views of [`super::GraspEnv::render_rgb`] unless told
+/// otherwise, pixels: the observation's default size.
+pub const DEFAULT_RENDER_SIZE: [usize; 2] = [320, 240];
+
+/// Allowed width and height of a [`super::GraspEnv::render_rgb`] view, pixels.
+pub const RENDER_SIZE_RANGE: RangeInclusive<usize> = 16..=4096;
+
+/// Allowed number of envs in one batch ([`super::GraspEnv::batch`]).
+pub const BATCH_RANGE: RangeInclusive<usize> = 1..=4096;
 
 /// Which version of the chosen scene an episode runs in (the paper's two test settings).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -131,12 +152,21 @@ impl Default for ObsParams {
         ObsParams {
             mode: ObsMode::Depth,
             rig: CameraRig::Ring { count: 3, radius: 0.6, height: 0.5 },
-            intrinsics: Intrinsics { width: 320, height: 240, fx: 290.0, fy: 290.0, cx: 159.5, cy: 119.5 },
+            intrinsics: ObsParams::intrinsics_of_size(320, 240),
             noise: NoiseModel::None,
             level: 1.0,
             points: 4096,
             tsdf_resolution: 40,
         }
+    }
+}
+
+impl ObsParams {
+    /// Intrinsics of `width × height` pixels with the field of view of sensing's default
+    /// camera (57.8° horizontal, square pixels, centred principal point): how the env's image
+    /// size is chosen, so that a smaller image sees the same scene at a lower resolution.
+    pub fn intrinsics_of_size(width: usize, height: usize) -> Intrinsics {
+        Intrinsics::from_fov(width, height, Intrinsics::default().horizontal_fov())
     }
 }
 
@@ -227,5 +257,18 @@ impl EnvParams {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn default_intrinsics_are_the_half_size_default_camera() {
+        // The env's observations were first defined with these numbers; the sized intrinsics
+        // must reproduce them exactly, or every seeded observation would change.
+        let k = ObsParams::default().intrinsics;
+        assert_eq!(k, Intrinsics { width: 320, height: 240, fx: 290.0, fy: 290.0, cx: 159.5, cy: 119.5 });
     }
 }

@@ -6,13 +6,16 @@ use rapier3d::prelude::{Pose, SharedShape};
 use rayon::prelude::*;
 
 use super::env_observation::{Seen, observe_views};
+use super::env_params::{BATCH_RANGE, RENDER_SIZE_RANGE};
 use super::process_pool::in_process_pool;
-use super::{EnvError, EnvObservation, EnvParams, SceneSet, TargetRule, Variant, decode_action};
+use super::{
+    ACTION_LEN, EnvError, EnvObservation, EnvParams, SceneSet, TargetRule, Variant, decode_action, encode_grasp,
+};
 use crate::gripper::GripperModel;
 use crate::math::{Real, to_glam_pose};
 use crate::scene::{Scene, SettleParams, rearrange_scene, settle_scene};
 use crate::sensing::{Camera, DepthView, Renderer, RgbImage, check_camera, scene_picture};
-use crate::sim::{GraspWorld, Outcome};
+use crate::sim::{Grasp, GraspWorld, Outcome};
 
 /// Version of the benchmark protocol (scenes' success rule, action and observation meaning);
 /// it is recorded in the env's metadata and `info` instead of in the env id.
@@ -141,6 +144,19 @@ pub struct ResetOptions {
     pub target: Option<TargetRule>,
 }
 
+/// Everything that replays an episode: its seed, its reset options and the actions stepped so
+/// far. [`GraspEnv::replay`] rebuilds the episode from it, byte for byte, in a fresh env with
+/// the same settings: how a pickled env resumes mid-episode.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EpisodeLog {
+    /// The seed the episode was reset with.
+    pub seed: u64,
+    /// The options it was reset with.
+    pub options: ResetOptions,
+    /// The actions of its steps, in order, as given (before clipping).
+    pub actions: Vec<Vec<Real>>,
+}
+
 /// What identifies an episode and where it stands.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnvInfo {
@@ -167,6 +183,8 @@ pub struct EnvInfo {
 pub struct StepResult {
     /// The trial's outcome.
     pub outcome: Outcome,
+    /// The benchmark's reward ([`reward`]).
+    pub reward: Real,
     /// Instance id of the object the attempt was judged on (the target, or the object nearest
     /// the TCP under the `any` rule).
     pub judged_object_id: u16,
@@ -188,7 +206,8 @@ pub struct StepResult {
 }
 
 struct Episode {
-    seed: u64,
+    /// How the episode started and what it did: enough to replay it.
+    log: EpisodeLog,
     scene_index: usize,
     variant: Variant,
     rule: TargetRule,
@@ -251,6 +270,27 @@ impl GraspEnv {
         GraspEnv { shared: self.shared.clone(), episode: None }
     }
 
+    /// `num_envs` envs over `set` with `gripper`, sharing scenes, gripper and caches: a vector
+    /// env's batch ([`BATCH_RANGE`] envs).
+    pub fn batch(
+        set: SceneSet,
+        gripper: GripperModel,
+        params: EnvParams,
+        num_envs: usize,
+    ) -> Result<Vec<GraspEnv>, EnvError> {
+        if !BATCH_RANGE.contains(&num_envs) {
+            return Err(EnvError::parameter(
+                "num_envs",
+                num_envs,
+                format!("must be in {}-{}", BATCH_RANGE.start(), BATCH_RANGE.end()),
+            ));
+        }
+        let first = GraspEnv::new(set, gripper, params)?;
+        let mut envs: Vec<GraspEnv> = (1..num_envs).map(|_| first.sibling()).collect();
+        envs.insert(0, first);
+        Ok(envs)
+    }
+
     /// The settings.
     pub fn params(&self) -> &EnvParams {
         &self.shared.params
@@ -269,6 +309,29 @@ impl GraspEnv {
     /// The gripper.
     pub fn gripper(&self) -> &GripperModel {
         &self.shared.gripper
+    }
+
+    /// The normalized action of `grasp` in this env's workspace and gripper ([`encode_grasp`]).
+    pub fn grasp_to_action(&self, grasp: &Grasp) -> [Real; ACTION_LEN] {
+        encode_grasp(grasp, &self.shared.params.workspace, self.shared.gripper.manifest.max_width)
+    }
+
+    /// The current episode's log (None before the first reset): what [`GraspEnv::replay`]
+    /// needs to rebuild it elsewhere.
+    pub fn log(&self) -> Option<&EpisodeLog> {
+        self.episode.as_ref().map(|ep| &ep.log)
+    }
+
+    /// Rebuilds the episode of `log` (from [`GraspEnv::log`] of an env with the same scenes,
+    /// gripper and settings): resets with its seed and options and steps its actions again.
+    /// Every draw is keyed by the seed and the attempt, so the episode, and every step and
+    /// episode after it, comes out byte for byte as in the env it came from.
+    pub fn replay(&mut self, log: &EpisodeLog) -> Result<(), EnvError> {
+        self.reset(log.seed, &log.options)?;
+        for action in &log.actions {
+            self.step(action)?;
+        }
+        Ok(())
     }
 
     /// Starts an episode from `seed`: draws the scene (unless `options` names one), builds
@@ -332,7 +395,7 @@ impl GraspEnv {
             None => 1,
         };
         Ok(Episode {
-            seed,
+            log: EpisodeLog { seed, options: options.clone(), actions: Vec::new() },
             scene_index: index,
             variant,
             rule,
@@ -355,7 +418,7 @@ impl GraspEnv {
             scene_index: ep.scene_index,
             split: self.shared.set.split.clone(),
             variant: ep.variant,
-            episode_seed: ep.seed,
+            episode_seed: ep.log.seed,
             target: ep.target.map_or(0, |t| ep.ids[t]),
             objects_left: ep.scene.objects.len(),
             attempts: ep.attempts,
@@ -393,8 +456,11 @@ impl GraspEnv {
             }
         };
         ep.done = terminated || truncated;
+        // Only steps that ran are logged: a refused action changed nothing to replay.
+        ep.log.actions.push(action.to_vec());
         let ep = self.episode.as_ref().expect("episode is set");
         Ok(StepResult {
+            reward: reward(&outcome),
             outcome,
             judged_object_id: judged,
             grasped_object_id,
@@ -407,8 +473,16 @@ impl GraspEnv {
     }
 
     /// A picture of the current scene from an oblique camera and from above, side by side
-    /// (`2·width × height`), each object in its instance colour.
+    /// (`2·width × height`), each object in its instance colour; width and height within
+    /// [`RENDER_SIZE_RANGE`].
     pub fn render_rgb(&self, width: usize, height: usize) -> Result<RgbImage, EnvError> {
+        if !(RENDER_SIZE_RANGE.contains(&width) && RENDER_SIZE_RANGE.contains(&height)) {
+            return Err(EnvError::parameter(
+                "render_size",
+                format!("({width}, {height})"),
+                format!("width and height must be in {}-{}", RENDER_SIZE_RANGE.start(), RENDER_SIZE_RANGE.end()),
+            ));
+        }
         let ep = self.episode.as_ref().ok_or(EnvError::Order("render() before reset(): call reset() first"))?;
         in_process_pool(|| Ok(scene_picture(&ep.scene, width, height)?))
     }
@@ -418,6 +492,13 @@ impl GraspEnv {
         let ep = self.episode.as_ref().ok_or(EnvError::Order("render() before reset(): call reset() first"))?;
         Ok(ep.seen.first_depth.clone())
     }
+}
+
+/// The benchmark's reward for one attempt: 1 when the grasp succeeded (held above the hold
+/// height, no neighbour disturbed), else 0. Over a clutter-removal round it sums to the
+/// objects cleared.
+pub fn reward(outcome: &Outcome) -> Real {
+    if outcome.is_success { 1.0 } else { 0.0 }
 }
 
 /// Picks the target among the scene's objects by `rule`.
@@ -438,7 +519,7 @@ fn choose_target(rule: TargetRule, scene: &Scene, seed: u64) -> Option<usize> {
 /// of the judged object.
 fn attempt(sh: &Shared, ep: &mut Episode, grasp: &crate::sim::Grasp) -> Result<(Outcome, u16), EnvError> {
     let t = ep.target.unwrap_or_else(|| ep.physics.nearest(&grasp.pose.translation.vector.into()));
-    let outcome = ep.physics.world.run(grasp, t, derive(ep.seed, Stream::Planner, ep.attempts))?;
+    let outcome = ep.physics.world.run(grasp, t, derive(ep.log.seed, Stream::Planner, ep.attempts))?;
     ep.attempts += 1;
     let judged = ep.ids[t];
     if sh.params.clutter.is_none() {
@@ -477,7 +558,7 @@ fn attempt(sh: &Shared, ep: &mut Episode, grasp: &crate::sim::Grasp) -> Result<(
     }
     ep.physics = Arc::new(Physics::build(&ep.physics_scene, &sh.gripper, &sh.params)?);
     if ep.rule != TargetRule::Any {
-        ep.target = choose_target(ep.rule, &ep.scene, derive(ep.seed, Stream::Target, ep.attempts));
+        ep.target = choose_target(ep.rule, &ep.scene, derive(ep.log.seed, Stream::Target, ep.attempts));
     }
     let views = render_views(&ep.scene, &sh.cameras)?;
     let mut seen = observe_views(
@@ -486,33 +567,49 @@ fn attempt(sh: &Shared, ep: &mut Episode, grasp: &crate::sim::Grasp) -> Result<(
         &ep.ids,
         &sh.params.obs,
         &sh.params.workspace,
-        derive(ep.seed, Stream::Noise, ep.attempts),
+        derive(ep.log.seed, Stream::Noise, ep.attempts),
     )?;
     seen.obs.target = ep.target.map_or(0, |t| ep.ids[t]);
     ep.seen = seen;
     Ok((outcome, judged))
 }
 
-/// Resets several envs at once in parallel: `tasks[k] = (env index, seed)`. Results come in
-/// env order; an index out of range is skipped.
+/// Resets several envs at once in parallel: `tasks[k] = (env index, seed)`, each index below
+/// `envs.len()` and named once. Results come in env order; the first failure is returned.
 pub fn reset_many(
     envs: &mut [GraspEnv],
     tasks: &[(usize, u64)],
     options: &ResetOptions,
-) -> Vec<Result<(EnvObservation, EnvInfo), EnvError>> {
-    let mut selected: Vec<(&mut GraspEnv, u64)> = Vec::with_capacity(tasks.len());
-    let mut seeds: Vec<Option<u64>> = vec![None; envs.len()];
+) -> Result<Vec<(EnvObservation, EnvInfo)>, EnvError> {
+    let n = envs.len();
+    let mut seeds: Vec<Option<u64>> = vec![None; n];
     for &(i, s) in tasks {
-        if let Some(slot) = seeds.get_mut(i) {
-            *slot = Some(s);
+        match seeds.get_mut(i) {
+            None => return Err(EnvError::parameter("indices", i, format!("the batch has {n} envs"))),
+            Some(Some(_)) => return Err(EnvError::parameter("indices", i, "named twice")),
+            Some(slot) => *slot = Some(s),
         }
     }
-    for (env, s) in envs.iter_mut().zip(&seeds) {
-        if let Some(s) = s {
-            selected.push((env, *s));
-        }
-    }
+    let selected: Vec<(&mut GraspEnv, u64)> =
+        envs.iter_mut().zip(seeds).filter_map(|(env, s)| s.map(|s| (env, s))).collect();
     in_process_pool(|| selected.into_par_iter().map(|(env, seed)| env.reset(seed, options)).collect())
+}
+
+/// Replays one log per env in parallel ([`GraspEnv::replay`]); `None` leaves its env with no
+/// episode, as before its first reset.
+pub fn replay_many(envs: &mut [GraspEnv], logs: &[Option<EpisodeLog>]) -> Result<(), EnvError> {
+    if logs.len() != envs.len() {
+        return Err(EnvError::parameter("episodes", logs.len(), format!("one per env ({})", envs.len())));
+    }
+    in_process_pool(|| {
+        envs.par_iter_mut().zip(logs).try_for_each(|(env, log)| match log {
+            Some(log) => env.replay(log),
+            None => {
+                env.episode = None;
+                Ok(())
+            }
+        })
+    })
 }
 
 /// Steps every env with its action in parallel (one rapier world per env, on rayon): the
@@ -526,4 +623,51 @@ pub fn step_many(envs: &mut [GraspEnv], actions: &[Vec<Real>]) -> Result<Vec<Ste
         env.check_step(a)?;
     }
     in_process_pool(|| envs.par_iter_mut().zip(actions).map(|(env, a)| env.step(a)).collect())
+}
+
+#[cfg(test)]
+mod test {
+    use std::path::Path;
+
+    use super::*;
+    use crate::env::ClutterParams;
+
+    fn env(params: EnvParams) -> GraspEnv {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let set = SceneSet::load(&root.join("scenes/default"), "test", None).unwrap();
+        let d = root.join("scenes/grippers/panda");
+        let gripper = GripperModel::load(&d.join("panda_hand.urdf"), &d.join("manifest.json"), Some(&d)).unwrap();
+        GraspEnv::new(set, gripper, params).unwrap()
+    }
+
+    #[test]
+    fn a_replayed_clutter_round_continues_byte_for_byte() {
+        let params = EnvParams {
+            target: TargetRule::NearestCentre,
+            clutter: Some(ClutterParams { max_consecutive_failures: 5, ..ClutterParams::default() }),
+            ..EnvParams::default()
+        };
+        let mut a = env(params);
+        let options = ResetOptions { scene_index: Some(1), ..ResetOptions::default() };
+        a.reset(4, &options).unwrap();
+        let act = |k: usize| vec![0.1 * k as Real - 0.2, 0.05, -0.6, 0.0, 0.0, 0.0, 0.0, 0.7];
+        let first = a.step(&act(0)).unwrap();
+        assert_eq!(first.reward, reward(&first.outcome));
+        assert!(a.step(&[f64::NAN; 8]).is_err(), "a refused action is not logged");
+        let log = a.log().unwrap().clone();
+        assert_eq!((log.seed, &log.options, log.actions.len()), (4, &options, 1));
+
+        let mut batch = GraspEnv::batch(a.scene_set().clone(), a.gripper().clone(), a.params().clone(), 2).unwrap();
+        replay_many(&mut batch, &[Some(log.clone()), None]).unwrap();
+        assert_eq!(batch[0].log(), Some(&log));
+        assert!(batch[1].log().is_none());
+        assert_eq!(a.step(&act(1)).unwrap(), batch[0].step(&act(1)).unwrap());
+        assert_eq!(a.reset(5, &options).unwrap(), batch[0].reset(5, &options).unwrap());
+        assert!(matches!(
+            GraspEnv::batch(a.scene_set().clone(), a.gripper().clone(), a.params().clone(), 0),
+            Err(EnvError::BadParameter { field: "num_envs", .. })
+        ));
+        let e = reset_many(&mut batch, &[(1, 0), (1, 2)], &options).unwrap_err();
+        assert!(e.to_string().contains("indices: value 1: named twice"), "{e}");
+    }
 }

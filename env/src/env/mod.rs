@@ -4,9 +4,15 @@
 
 pub use self::action::{ACTION_LEN, decode_action, encode_grasp};
 pub use self::env_observation::EnvObservation;
-pub use self::env_params::{ClutterParams, EnvParams, ObsMode, ObsParams, TargetRule, Variant, Workspace};
+pub use self::env_params::{
+    BATCH_RANGE, ClutterParams, DEFAULT_GRIPPER, DEFAULT_RENDER_SIZE, DEFAULT_SCENES, DEFAULT_SPLIT, EnvParams,
+    ObsMode, ObsParams, RENDER_SIZE_RANGE, TargetRule, Variant, Workspace,
+};
 pub use self::error::EnvError;
-pub use self::grasp_env::{EnvInfo, GraspEnv, PROTOCOL_VERSION, ResetOptions, StepResult, reset_many, step_many};
+pub use self::grasp_env::{
+    EnvInfo, EpisodeLog, GraspEnv, PROTOCOL_VERSION, ResetOptions, StepResult, replay_many, reset_many, reward,
+    step_many,
+};
 pub use self::scene_set::SceneSet;
 
 mod action;

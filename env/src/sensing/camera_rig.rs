@@ -39,7 +39,8 @@ pub enum CameraRig {
 
 impl Default for CameraRig {
     fn default() -> Self {
-        CameraRig::Ring { count: 6, radius: 0.6, height: 0.5 }
+        let (count, radius, height) = DEFAULT_RING;
+        CameraRig::Ring { count, radius, height }
     }
 }
 
@@ -136,5 +137,45 @@ mod test {
         assert!(e.to_string().contains("rig.count = 0"), "{e}");
         let e = CameraRig::Ring { count: 2, radius: -1.0, height: 0.5 }.cameras(Intrinsics::default()).unwrap_err();
         assert!(e.to_string().contains("rig.radius = -1"), "{e}");
+    }
+}
+
+/// Elevation band of a hemisphere rig named by [`CameraRig::from_settings`], degrees above the
+/// table plane.
+const HEMISPHERE_ELEVATIONS_DEG: (Real, Real) = (30.0, 75.0);
+
+/// The default rig: a ring of 6 cameras 0.6 m from the table centre, 0.5 m above it (the shared
+/// sensing bench's rig).
+const DEFAULT_RING: (usize, Real, Real) = (6, 0.6, 0.5);
+
+impl CameraRig {
+    /// The names [`std::str::FromStr`] and [`Self::from_settings`] accept.
+    pub const NAMES: [&'static str; 3] = ["ring", "hemisphere", "side"];
+
+    /// A rig by name from the command line's settings: `count` cameras at horizontal distance
+    /// `radius` and height `height` (a hemisphere puts them at the same distance from the table
+    /// centre, `hypot(radius, height)`, over its elevation band); `side` ignores them.
+    pub fn from_settings(kind: &str, count: usize, radius: Real, height: Real) -> Result<CameraRig, SensingError> {
+        match kind {
+            "ring" => Ok(CameraRig::Ring { count, radius, height }),
+            "hemisphere" => Ok(CameraRig::Hemisphere {
+                count,
+                radius: radius.hypot(height),
+                min_elevation: HEMISPHERE_ELEVATIONS_DEG.0.to_radians(),
+                max_elevation: HEMISPHERE_ELEVATIONS_DEG.1.to_radians(),
+            }),
+            "side" => Ok(CameraRig::SideView),
+            other => Err(SensingError::parameter("rig", format!("{other:?}"), "expected ring, hemisphere or side")),
+        }
+    }
+}
+
+/// A rig by name with the default ring's count, radius and height.
+impl std::str::FromStr for CameraRig {
+    type Err = SensingError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let (count, radius, height) = DEFAULT_RING;
+        CameraRig::from_settings(s, count, radius, height)
     }
 }

@@ -116,3 +116,22 @@ mod test {
         assert!((m - 1.0).abs() < 1e-3 && (sd - 0.0316).abs() < 1e-3, "gamma mean {m} sd {sd}");
     }
 }
+
+impl NoiseModel {
+    /// The names [`std::str::FromStr`] accepts.
+    pub const NAMES: [&'static str; 3] = ["none", "kinect", "gamma"];
+}
+
+/// A model by name, with its reference parameters: `none`, `kinect` (SimKinect) or `gamma` (GIGA).
+impl std::str::FromStr for NoiseModel {
+    type Err = SensingError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "none" => Ok(NoiseModel::None),
+            "kinect" => Ok(NoiseModel::Kinect(KinectParams::default())),
+            "gamma" => Ok(NoiseModel::Gamma(GammaParams::default())),
+            other => Err(SensingError::parameter("noise", format!("{other:?}"), "expected none, kinect or gamma")),
+        }
+    }
+}

@@ -1,28 +1,47 @@
 """The ``r2s2r`` command-line tool: one verb per stage of the Real2Sim2Real loop.
 
-Each verb is a thin layer over the Python API (``r2s2r.scenes``, ...), which is a thin layer
-over the Rust core. Every verb has ``--help``; outputs are written atomically.
+Each verb is argument parsing plus one call into the Python API (``r2s2r.scenes``, ...), which
+is a thin layer over the Rust core. Every verb has ``--help``; outputs are written atomically.
+
+The verbs that need torch (``train``, ``evaluate``, ``experiment``, ``demo``) come from the
+``r2s2r-agents`` distribution through the entry-point group ``r2s2r.cli``: each entry point is a
+module with ``add_parser(subparsers)``. Without it installed, those verbs say how to install it.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from importlib.metadata import entry_points
 
-from r2s2r.cli import bench, demo, evaluate, experiment, label, objects, observe, reconstruct, scenes, train
+from r2s2r.cli import bench, label, objects, observe, reconstruct, scenes
 
+#: Verbs of this package, in the order ``--help`` lists them.
 VERBS = {
     "objects": objects,
     "scenes": scenes,
     "observe": observe,
     "label": label,
     "reconstruct": reconstruct,
-    "train": train,
-    "evaluate": evaluate,
-    "experiment": experiment,
     "bench": bench,
-    "demo": demo,
 }
+#: Verbs provided by ``r2s2r-agents`` (entry-point group ``r2s2r.cli``), with their one-line help.
+AGENT_VERBS = {
+    "train": "train a network: convonet (reconstruction), cgn or vgn (grasps)",
+    "evaluate": "score a trained CGN/VGN (or a label file) in original or rearranged scenes",
+    "experiment": "run one of the paper's experiments",
+    "demo": "run the whole loop on a shipped default scene",
+}
+#: How to get the agents' verbs.
+INSTALL_AGENTS = "pip install r2s2r-agents (from a checkout: pip install ./agents)"
+
+
+def _missing(verb: str):
+    def run(args) -> int:
+        print(f"r2s2r {verb}: needs the r2s2r-agents package (torch networks): {INSTALL_AGENTS}", file=sys.stderr)
+        return 2
+
+    return run
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -34,6 +53,17 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="verb", metavar="VERB", required=True)
     for module in VERBS.values():
         module.add_parser(sub)
+    plugins = {ep.name: ep for ep in entry_points(group="r2s2r.cli")}
+    for verb, help_text in AGENT_VERBS.items():
+        if verb in plugins:
+            plugins.pop(verb).load().add_parser(sub)
+        else:
+            p = sub.add_parser(verb, help=f"{help_text} (needs r2s2r-agents)", add_help=True)
+            p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+            p.set_defaults(run=_missing(verb))
+    for ep in sorted(plugins.values(), key=lambda e: e.name):
+        if ep.name not in VERBS:
+            ep.load().add_parser(sub)
     return parser
 
 

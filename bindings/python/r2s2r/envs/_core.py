@@ -1,20 +1,22 @@
-"""Marshalling shared by the single and the vector env: keyword arguments to the Rust core,
-spaces from its spec, actions to rows. No env logic lives here."""
+"""Marshalling shared by the single and the vector env: keyword arguments to the Rust core (and
+its defaults to the envs' signatures), spaces from its spec, actions to rows, and pickling. No
+env logic lives here."""
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
-from r2s2r import _r2s2r
-from r2s2r.sim import SHIPPED, gripper_files
+from r2s2r import _r2s2r, shipped
+from r2s2r.sim import gripper_files
 
-#: The shipped scene set (``scenes/default``: five test scenes).
-DEFAULT_SCENES = SHIPPED.parent / "default"
 #: Largest depth value in an observation, m (the renderer's ray length).
 MAX_DEPTH = 100.0
 #: Instance ids: 0 background, 65535 table, object index + 1.
@@ -24,39 +26,45 @@ TABLE_ID = 65535
 def scene_dir(scenes: str | os.PathLike) -> str:
     """The folder of a scene set: ``"default"`` or a directory."""
     if os.fspath(scenes) == "default":
-        return os.fspath(Path(os.environ.get("R2S2R_SCENES", DEFAULT_SCENES)))
+        return os.fspath(shipped.scenes())
     if not Path(scenes).is_dir():
         raise FileNotFoundError(f"scenes: {os.fspath(scenes)!r} is not a directory (or 'default')")
     return os.fspath(scenes)
 
 
+#: The core's defaults of the envs' keyword arguments (``_r2s2r.env_defaults()``): the envs'
+#: signatures read their defaults from here, so that each value is defined once, in Rust.
+DEFAULTS: dict = _r2s2r.env_defaults()
+
+
 def build(
-    num_envs: int = 1,
+    num_envs: int,
     *,
-    scenes: str | os.PathLike = "default",
-    split: str = "test",
-    variant: str = "original",
-    replica: str | os.PathLike | None = None,
-    gripper: str | os.PathLike = "panda",
-    obs_mode: str = "depth",
-    cameras: str = "ring",
-    num_cameras: int = 3,
-    camera_radius: float = 0.6,
-    camera_height: float = 0.5,
-    image_size: tuple[int, int] = (320, 240),
-    noise: str = "none",
-    noise_level: float = 1.0,
-    planner_noise: float = 1.0,
-    target: str = "any",
-    points: int = 4096,
-    tsdf_resolution: int = 40,
-    workspace=None,
-    grasp_config: dict | None = None,
-    clutter: bool = False,
-    max_attempts: int = 0,
-    max_failures: int = 2,
+    scenes: str | os.PathLike,
+    split: str,
+    variant: str,
+    replica: str | os.PathLike | None,
+    gripper: str | os.PathLike,
+    obs_mode: str,
+    cameras: str,
+    num_cameras: int,
+    camera_radius: float,
+    camera_height: float,
+    image_size: tuple[int, int],
+    noise: str,
+    noise_level: float,
+    planner_noise: float,
+    target: str,
+    points: int,
+    tsdf_resolution: int,
+    workspace,
+    grasp_config: Mapping[str, Any] | None,
+    clutter: bool,
+    max_attempts: int,
+    max_failures: int,
 ) -> _r2s2r.GraspEnvs:
-    """A batch of ``num_envs`` Rust envs; the arguments are documented on ``R2S2RGraspEnv``."""
+    """A batch of ``num_envs`` Rust envs; the arguments are documented on ``R2S2RGraspEnv``,
+    which supplies every one (its defaults are the core's)."""
     urdf, manifest, root = gripper_files(gripper)
     width, height = (int(v) for v in image_size)
     return _r2s2r.GraspEnvs(
@@ -85,8 +93,59 @@ def build(
         max_attempts=int(max_attempts),
         max_failures=int(max_failures),
         workspace=None if workspace is None else [float(v) for v in np.ravel(workspace)],
-        grasp_config=json.dumps(grasp_config or {}),
+        grasp_config=json.dumps(dict(grasp_config or {})),
     )
+
+
+#: The names of the core's keyword arguments (``build``'s), which an env keeps to rebuild itself.
+CORE_ARGUMENTS: tuple[str, ...] = tuple(inspect.signature(build).parameters)[1:]
+
+
+def core_arguments(values: Mapping[str, Any]) -> dict:
+    """The core's keyword arguments among ``values`` (an ``__init__``'s ``locals()``)."""
+    return {k: values[k] for k in CORE_ARGUMENTS}
+
+
+def keyword_only(func) -> inspect.Signature:
+    """The keyword-only parameters of ``func``, as a signature of their own (to ``bind`` with)."""
+    return inspect.Signature([p for p in inspect.signature(func).parameters.values() if p.kind is p.KEYWORD_ONLY])
+
+
+def extend_signature(func, keywords: inspect.Signature) -> None:
+    """Shows ``keywords`` in place of ``func``'s ``**kwargs`` (to ``inspect.signature``, ``help``),
+    so that the vector env lists the single env's arguments and their defaults without a copy."""
+    own = [p for p in inspect.signature(func).parameters.values() if p.kind is not p.VAR_KEYWORD]
+    names = {p.name for p in own}
+    func.__signature__ = inspect.Signature(own + [p for p in keywords.parameters.values() if p.name not in names])
+
+
+def check_render_mode(render_mode: str | None, modes: list[str]) -> None:
+    """Raises ValueError unless ``render_mode`` is one of ``modes`` or None."""
+    if render_mode is not None and render_mode not in modes:
+        raise ValueError(f"render_mode: {render_mode!r}, expected one of {modes} or None")
+
+
+class PickleByReplay:
+    """Pickling and ``copy.deepcopy`` for an env over a native core, which cannot be pickled
+    itself: the core is rebuilt from the env's keyword arguments (``self._kwargs``) and every
+    sub-env's episode is replayed (reset with its seed and options, its steps taken again),
+    so the copy continues byte for byte. The rest (random generators, spaces, last
+    observations) pickles as it is. A replay takes as long as the steps it repeats."""
+
+    _core: _r2s2r.GraspEnvs
+    _kwargs: dict
+
+    def __getstate__(self) -> dict:
+        state = {k: v for k, v in self.__dict__.items() if k != "_core"}
+        state["_episodes"] = self._core.episodes()
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        state = dict(state)
+        episodes = state.pop("_episodes")
+        core = build(len(episodes), **state["_kwargs"])
+        core.replay(episodes)
+        self.__dict__.update(state, _core=core)
 
 
 def observation_space(spec: dict) -> spaces.Dict:

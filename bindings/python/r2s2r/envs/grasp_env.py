@@ -2,16 +2,23 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping, Sequence
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 
 from r2s2r.envs import _core
 
+# The core's defaults, read once: every default of the signature below comes from Rust.
+_D = _core.DEFAULTS
+
 #: Version of the benchmark protocol (success rule, action and observation meaning).
 PROTOCOL_VERSION = 1
 
 
-class R2S2RGraspEnv(gym.Env):
+class R2S2RGraspEnv(_core.PickleByReplay, gym.Env):
     """One grasp attempt in one tabletop scene, executed by a floating parallel-jaw gripper in
     rapier (plan, approach, close with force-limited fingers, lift 10 cm, judge).
 
@@ -30,7 +37,7 @@ class R2S2RGraspEnv(gym.Env):
     | 3-6 | quaternion qx, qy, qz, qw (scalar last) | normalized; norm < 1e-6 means top-down |
     | 7 | opening width | linear onto [0, the gripper's max width] |
 
-    The default workspace runs from (-0.35, -0.35, -0.05) to (0.35, 0.35, 0.45) m; top-down
+    The default workspace runs from {workspace_min} to {workspace_max} m; top-down
     is the approach along -z with closing along x.
 
     The grasp frame is the design's: origin at the TCP between the fingertips, z the approach
@@ -54,9 +61,10 @@ class R2S2RGraspEnv(gym.Env):
     | tsdf | segmentation (majority id of the voxel's points) | (r, r, r) | uint16 | 0 | 65535 |
     | all | target (its instance id; 0 under ``target="any"``) | (1,) | int32 | 0 | most objects in a scene |
 
-    Defaults: 3 cameras on a ring (radius 0.6 m, height 0.5 m) at 320 x 240 pixels, no noise.
-    That is ``r2s2r observe``'s camera at half resolution and half the views: a quarter of the
-    rays per view, and between them the three see every object of the shipped scenes.
+    Defaults: {num_cameras} cameras on a {cameras} (radius {camera_radius} m, height {camera_height} m)
+    at {image_size[0]} x {image_size[1]} pixels, noise {noise!r}. That is ``r2s2r observe``'s camera at
+    half resolution and half the views: a quarter of the rays per view, and between them the
+    three see every object of the shipped scenes.
 
     ## Rewards
     1.0 when the grasp succeeds (the judged object is held above 10 cm after the lift and no
@@ -85,24 +93,29 @@ class R2S2RGraspEnv(gym.Env):
     ## Arguments
     | Parameter | Type | Default | Description |
     |---|---|---|---|
-    | scenes | str | "default" | a scene directory, or the shipped set |
-    | split | str | "test" | ``dir/split/``, else the scenes named ``split_*``; "all" keeps every scene |
-    | variant | str | "original" | "original" or "rearranged" (same objects, new poses seeded per episode) |
+    | scenes | str | {scenes!r} | a scene directory, or the shipped set |
+    | split | str | {split!r} | ``dir/split/``, else the scenes named ``split_*``; "all" keeps every scene |
+    | variant | str | {variant!r} | "original" or "rearranged" (same objects, new poses seeded per episode) |
     | replica | str or None | None | a directory of replicas; see below |
-    | gripper | str | "panda" | panda, xarm, robotiq_2f85, or a folder with a URDF and manifest.json |
-    | obs_mode | str | "depth" | "depth", "pointcloud" or "tsdf" |
-    | cameras | str | "ring" | "ring", "hemisphere" or "side" (GIGA's single view) |
-    | num_cameras, camera_radius, camera_height | int, float, float | 3, 0.6, 0.5 | the rig, m |
-    | image_size | (int, int) | (320, 240) | width, height; 57.8 degree horizontal field of view |
-    | noise, noise_level | str, float | "none", 1.0 | "none", "kinect" (SimKinect, the paper's) or "gamma" (GIGA) |
-    | planner_noise | float | 1.0 | scale of the planner's tracking noise; 0 = deterministic trials |
-    | target | str | "any" | "any" (the object nearest the TCP), "random" or "nearest_centre" |
-    | points, tsdf_resolution | int, int | 4096, 40 | point-cloud size; TSDF voxels per edge over the workspace |
+    | gripper | str | {gripper!r} | panda, xarm, robotiq_2f85, or a folder with a URDF and manifest.json |
+    | obs_mode | str | {obs_mode!r} | "depth", "pointcloud" or "tsdf" |
+    | cameras | str | {cameras!r} | "ring", "hemisphere" or "side" (GIGA's single view) |
+    | num_cameras | int | {num_cameras} | cameras on the rig (the side view has one) |
+    | camera_radius, camera_height | float, float | {camera_radius}, {camera_height} | the rig's placement, m |
+    | image_size | (int, int) | {image_size} | width, height; 57.8 degree horizontal field of view |
+    | noise | str | {noise!r} | "none", "kinect" (SimKinect, the paper's) or "gamma" (GIGA) |
+    | noise_level | float | {noise_level} | noise strength: 0 = none, 1 = the reference model |
+    | planner_noise | float | {planner_noise} | scale of the planner's tracking noise; 0 = deterministic trials |
+    | target | str | {target!r} | "any" (the object nearest the TCP), "random" or "nearest_centre" |
+    | points | int | {points} | point-cloud size |
+    | tsdf_resolution | int | {tsdf_resolution} | TSDF voxels per edge over the workspace |
     | workspace | 6 floats | see above | min xyz, max xyz, m |
-    | grasp_config | dict | {} | ``GraspConfig`` fields (``lift_height``, ``shake_cycles``, ...) |
-    | clutter, max_attempts, max_failures | bool, int, int | False, 0, 2 | the clutter-removal protocol |
+    | grasp_config | dict | None (no changes) | ``GraspConfig`` fields (``lift_height``, ``shake_cycles``, ...) |
+    | clutter | bool | {clutter} | run the clutter-removal protocol (``R2S2RClutterRemoval``) |
+    | max_attempts | int | {max_attempts} | attempts per round; 0 = twice the objects |
+    | max_failures | int | {max_failures} | failed attempts in a row that end a round |
     | render_mode | str | None | "rgb_array" or "depth_array" |
-    | render_size | (int, int) | (320, 240) | size of each rgb_array view |
+    | render_size | (int, int) | {render_size} | size of each rgb_array view |
 
     ``rgb_array`` renders the scene from an oblique camera and from above, side by side: uint8
     (h, 2w, 3). ``depth_array`` is the first camera's depth in the last observation, (H, W).
@@ -118,17 +131,52 @@ class R2S2RGraspEnv(gym.Env):
     (40, 40, 40)
 
     ## Version History
+    ## Pickling
+    ``pickle`` and ``copy.deepcopy`` work, mid-episode too: the copy is rebuilt from the keyword
+    arguments, takes over ``np_random`` and replays the current episode (its reset, and for
+    clutter removal the attempts so far), so it continues with the same steps and episodes.
+    The replay repeats those grasps: a copy costs as much time as they took.
+
+    ## Version History
     * protocol 1: first version.
     """
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 4, "protocol_version": PROTOCOL_VERSION}
 
-    def __init__(self, render_mode: str | None = None, render_size: tuple[int, int] = (320, 240), **kwargs):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode: {render_mode!r}, expected one of {self.metadata['render_modes']} or None")
+    def __init__(
+        self,
+        *,
+        scenes: str | os.PathLike = _D["scenes"],
+        split: str = _D["split"],
+        variant: str = _D["variant"],
+        replica: str | os.PathLike | None = None,
+        gripper: str | os.PathLike = _D["gripper"],
+        obs_mode: str = _D["obs_mode"],
+        cameras: str = _D["cameras"],
+        num_cameras: int = _D["num_cameras"],
+        camera_radius: float = _D["camera_radius"],
+        camera_height: float = _D["camera_height"],
+        image_size: tuple[int, int] = _D["image_size"],
+        noise: str = _D["noise"],
+        noise_level: float = _D["noise_level"],
+        planner_noise: float = _D["planner_noise"],
+        target: str = _D["target"],
+        points: int = _D["points"],
+        tsdf_resolution: int = _D["tsdf_resolution"],
+        workspace: Sequence[float] | None = _D["workspace"],
+        grasp_config: Mapping[str, Any] | None = None,
+        clutter: bool = _D["clutter"],
+        max_attempts: int = _D["max_attempts"],
+        max_failures: int = _D["max_failures"],
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = _D["render_size"],
+    ):
+        _core.check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
         self._render_size = tuple(int(v) for v in render_size)
-        self._core = _core.build(1, **kwargs)
+        # What rebuilds the core on unpickling; the rest of the state pickles as it is.
+        self._kwargs = _core.core_arguments(locals())
+        self._core = _core.build(1, **self._kwargs)
         self._spec = self._core.spec()
         self.observation_space = _core.observation_space(self._spec)
         self.action_space = _core.action_space()
@@ -153,3 +201,10 @@ class R2S2RGraspEnv(gym.Env):
     def grasp_to_action(self, pose, width: float) -> np.ndarray:
         """The action of a grasp: ``pose`` a 4x4 matrix (m; z = approach, x = closing), ``width`` m."""
         return _core.grasp_action(self._core, pose, width)
+
+
+# The documented defaults are the core's too (python -OO strips docstrings).
+if R2S2RGraspEnv.__doc__:
+    R2S2RGraspEnv.__doc__ = R2S2RGraspEnv.__doc__.format_map(
+        {**_D, "workspace_min": tuple(_D["workspace"][:3]), "workspace_max": tuple(_D["workspace"][3:])}
+    )

@@ -10,15 +10,19 @@ from gymnasium.vector.utils import batch_space
 from r2s2r.envs import _core
 from r2s2r.envs.grasp_env import PROTOCOL_VERSION, R2S2RGraspEnv
 
+# The single env's keyword arguments, with its (the core's) defaults: written once, there.
+_KEYWORDS = _core.keyword_only(R2S2RGraspEnv.__init__)
 
-class R2S2RGraspVectorEnv(VectorEnv):
+
+class R2S2RGraspVectorEnv(_core.PickleByReplay, VectorEnv):
     """``num_envs`` copies of :class:`R2S2RGraspEnv` (same keyword arguments) behind one Rust
     batch. Every step runs all grasps in parallel. By default finished sub-envs reset in the
     same step (``AutoresetMode.SAME_STEP``, for training), their last observation and info under
     ``info["final_obs"]`` and ``info["final_info"]``; ``autoreset_mode="disabled"`` (for
     evaluation) leaves the resets to ``reset(options={"reset_mask": m})`` or ``reset(seed=[...])``.
     Sub-env i is seeded with ``seed + i`` (or the i-th seed of a list), and then runs the same
-    episodes as ``R2S2RGraspEnv.reset(seed=seed + i)``.
+    episodes as ``R2S2RGraspEnv.reset(seed=seed + i)``. It pickles and deep-copies as the single
+    env does, every sub-env's episode replayed.
     """
 
     metadata = {
@@ -30,15 +34,18 @@ class R2S2RGraspVectorEnv(VectorEnv):
 
     def __init__(
         self,
-        num_envs: int = 2,
-        render_mode: str | None = None,
-        render_size: tuple[int, int] = (320, 240),
+        num_envs: int,
+        *,
         max_episode_steps: int | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.SAME_STEP,
         **kwargs,
     ):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode: {render_mode!r}, expected one of {self.metadata['render_modes']} or None")
+        # kwargs are R2S2RGraspEnv's keyword arguments (the signature shows them): binding them
+        # refuses a misspelt name and fills in the core's defaults.
+        bound = _KEYWORDS.bind(**kwargs)
+        bound.apply_defaults()
+        args = bound.arguments
+        _core.check_render_mode(args["render_mode"], self.metadata["render_modes"])
         if max_episode_steps is not None:
             raise ValueError("max_episode_steps: episodes end by the task's own rules; leave it None")
         names = {"same_step": AutoresetMode.SAME_STEP, "disabled": AutoresetMode.DISABLED}
@@ -47,9 +54,11 @@ class R2S2RGraspVectorEnv(VectorEnv):
             raise ValueError(f"autoreset_mode: {autoreset_mode!r}, expected 'same_step' or 'disabled'")
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.num_envs = int(num_envs)
-        self.render_mode = render_mode
-        self._render_size = tuple(int(v) for v in render_size)
-        self._core = _core.build(self.num_envs, **kwargs)
+        self.render_mode = args["render_mode"]
+        self._render_size = tuple(int(v) for v in args["render_size"])
+        # What rebuilds the core on unpickling; the rest of the state pickles as it is.
+        self._kwargs = _core.core_arguments(args)
+        self._core = _core.build(self.num_envs, **self._kwargs)
         spec = self._core.spec()
         self.single_observation_space = _core.observation_space(spec)
         self.single_action_space = _core.action_space()
@@ -123,5 +132,6 @@ class R2S2RGraspVectorEnv(VectorEnv):
         return out
 
 
-# Keeps the two classes' arguments documented in one place.
+# Keeps the two classes' arguments documented and defaulted in one place.
 R2S2RGraspVectorEnv.__init__.__doc__ = R2S2RGraspEnv.__doc__
+_core.extend_signature(R2S2RGraspVectorEnv.__init__, _KEYWORDS)

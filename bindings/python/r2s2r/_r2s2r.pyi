@@ -1,0 +1,337 @@
+"""Type stubs of the native module ``r2s2r._r2s2r`` (the Rust core's bindings). Checked against
+the built extension with ``mypy.stubtest`` in the tests."""
+
+import os
+from collections.abc import Sequence
+from typing import Any, ClassVar, final
+
+import numpy as np
+from numpy.typing import NDArray
+
+_Path = str | os.PathLike[str]
+
+__version__: str
+
+class R2S2RError(Exception):
+    """An r2s2r operation failed; the message names the file, the field and the value."""
+
+BACKGROUND_ID: int
+TABLE_ID: int
+MAX_DEPTH: float
+LABEL_THRESHOLD: float
+LABEL_TRIALS: int
+REASON_NAMES: list[str]
+RECONSTRUCT_METHODS: list[str]
+NOISE_MODELS: list[str]
+CAMERA_RIGS: list[str]
+
+class _Value:
+    """Common methods of the core's value classes (not a runtime class)."""
+
+    @classmethod
+    def from_json(cls, text: str) -> Any: ...
+    def to_json(self) -> str: ...
+    def to_dict(self) -> dict[str, Any]: ...
+    def __getattr__(self, name: str) -> Any: ...
+    def __getitem__(self, name: str) -> Any: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]: ...
+    def __eq__(self, other: object) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+@final
+class CameraRig(_Value):
+    kind: str
+    count: int
+    radius: float
+    def __new__(cls, kind: str | None = None, **fields: Any) -> CameraRig: ...
+    @staticmethod
+    def from_settings(kind: str, count: int, radius: float, height: float) -> CameraRig: ...
+    def replace(self, **fields: Any) -> CameraRig: ...
+
+@final
+class NoiseModel(_Value):
+    kind: str
+    def __new__(cls, kind: str | None = None, **fields: Any) -> NoiseModel: ...
+    def replace(self, **fields: Any) -> NoiseModel: ...
+
+@final
+class ObserveParams(_Value):
+    rig: dict[str, Any]
+    intrinsics: dict[str, Any]
+    cameras: list[dict[str, Any]]
+    noise: dict[str, Any]
+    level: float
+    seed: int
+    def __new__(
+        cls,
+        *,
+        rig: CameraRig | dict[str, Any] = ...,
+        intrinsics: dict[str, Any] = ...,
+        cameras: list[dict[str, Any]] = ...,
+        noise: NoiseModel | dict[str, Any] = ...,
+        level: float = ...,
+        seed: int = ...,
+    ) -> ObserveParams: ...
+    def replace(self, **fields: Any) -> ObserveParams: ...
+
+@final
+class ObserveReport(_Value):
+    out: str
+    scene: str
+    views: int
+    width: int
+    height: int
+    valid_pixels: list[int]
+    def replace(self, **fields: Any) -> ObserveReport: ...
+
+@final
+class GraspConfig(_Value):
+    allow_contact: bool
+    lift_height: float
+    planner: dict[str, Any]
+    def __new__(cls, **fields: Any) -> GraspConfig: ...
+    def replace(self, **fields: Any) -> GraspConfig: ...
+
+@final
+class LabelConfig(_Value):
+    candidates: int
+    sampling: dict[str, Any]
+    labels: dict[str, Any]
+    trial: dict[str, Any]
+    observe: dict[str, Any]
+    tsdf: dict[str, Any]
+    object_tsdf_size: float
+    object_tsdf_resolution: int
+    cloud_points: int
+    chunk: int
+    def __new__(
+        cls,
+        *,
+        candidates: int = ...,
+        sampling: dict[str, Any] = ...,
+        labels: dict[str, Any] = ...,
+        trial: GraspConfig | dict[str, Any] = ...,
+        observe: ObserveParams | dict[str, Any] = ...,
+        tsdf: dict[str, Any] = ...,
+        object_tsdf_size: float = ...,
+        object_tsdf_resolution: int = ...,
+        cloud_points: int = ...,
+        chunk: int = ...,
+    ) -> LabelConfig: ...
+    def replace(self, **fields: Any) -> LabelConfig: ...
+
+@final
+class LabelReport(_Value):
+    out: str
+    scene: str
+    method: str
+    gripper: str
+    candidates: int
+    requested: int
+    trials: int
+    threshold: float
+    positives: int
+    reasons: dict[str, int]
+    seconds: float
+    ms_per_labelled_grasp: float
+    threads: int
+    def replace(self, **fields: Any) -> LabelReport: ...
+
+@final
+class RetrievalSource(_Value):
+    train_scenes: str | None
+    per_category: int
+    def __new__(cls, *, train_scenes: _Path | None = ..., per_category: int = ...) -> RetrievalSource: ...
+    def replace(self, **fields: Any) -> RetrievalSource: ...
+
+@final
+class ReconstructReport(_Value):
+    replica: str
+    scene: str
+    method: str
+    notes: list[str]
+    evaluated: int
+    seconds: float
+    stage_seconds: dict[str, float]
+    objects: list[dict[str, Any]]
+    def replace(self, **fields: Any) -> ReconstructReport: ...
+
+@final
+class Gripper:
+    """A gripper: URDF, manifest and package root, loaded and checked once."""
+
+    def __new__(cls, urdf: _Path, manifest: _Path, package_root: _Path | None = None) -> Gripper: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def max_width(self) -> float: ...
+    @property
+    def urdf(self) -> str: ...
+    @property
+    def manifest(self) -> str: ...
+    @property
+    def package_root(self) -> str | None: ...
+    def __reduce__(self) -> tuple[Any, tuple[str, str, str | None]]: ...
+
+@final
+class LabelPlan:
+    """A labelling run whose chunks are computed elsewhere (Ray workers)."""
+
+    def __new__(cls, scene_path: _Path, gripper: Gripper, config: LabelConfig, seed: int, out: _Path) -> LabelPlan: ...
+    def missing(self) -> list[tuple[int, int, int]]: ...
+    def progress(self) -> tuple[int, int]: ...
+    def candidates(self, start: int, end: int) -> bytes: ...
+    def accept(self, index: int, codes: bytes | Sequence[int]) -> None: ...
+    def finish(self) -> LabelReport: ...
+
+# objects
+def generate_objects(seed: int, out: _Path) -> str: ...
+def bench_objects(repeats: int = 5, seed: int = 0) -> str: ...
+def import_object(
+    path: _Path,
+    category: str,
+    out: _Path,
+    scale: float = 1.0,
+    up: str = "z",
+    id: str | None = None,
+    density: float = 500.0,
+    friction: float = 0.8,
+    cache_dir: _Path | None = None,
+) -> str: ...
+
+# scenes
+def generate_scenes(
+    split: str, count: int, seed: int, out: _Path, object_seed: int = 0, min_objects: int = 5, max_objects: int = 10
+) -> str: ...
+def rearrange_scenes(src: _Path, seed: int, out: _Path) -> str: ...
+def describe_scene(path: _Path) -> str: ...
+
+# sensing
+def observe(scene: _Path, out: _Path, params: ObserveParams) -> ObserveReport: ...
+def load_observation(path: _Path) -> dict[str, NDArray[Any]]: ...
+def show_scene(scene: _Path, out: _Path, width: int = 480, height: int = 360) -> None: ...
+def show_grasps(
+    scene: _Path,
+    out: _Path,
+    poses: NDArray[np.float64],
+    widths: Sequence[float],
+    scores: Sequence[float],
+    finger_depth: float = 0.05,
+    width: int = 480,
+    height: int = 360,
+) -> None: ...
+def tsdf_fuse(
+    depth: NDArray[np.float32],
+    intrinsics: NDArray[np.float64],
+    extrinsics: NDArray[np.float64],
+    origin: tuple[float, float, float],
+    size: float,
+    resolution: int,
+    truncation_voxels: float,
+    depth_trunc: float,
+) -> dict[str, Any]: ...
+def fused_cloud(
+    depth: NDArray[np.float32],
+    intrinsics: NDArray[np.float64],
+    extrinsics: NDArray[np.float64],
+    masks: NDArray[np.uint16] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.uint16]]: ...
+def object_clouds(
+    depth: NDArray[np.float32],
+    masks: NDArray[np.uint16],
+    intrinsics: NDArray[np.float64],
+    extrinsics: NDArray[np.float64],
+    objects: int,
+    voxel: float = 0.0,
+    nb_neighbors: int = 20,
+    std_ratio: float = 2.0,
+) -> list[NDArray[np.float64]]: ...
+def voxel_down_sample(
+    points: NDArray[np.float64], voxel: float, normals: NDArray[np.float64] | None = None
+) -> dict[str, NDArray[np.float64]]: ...
+def estimate_normals(
+    points: NDArray[np.float64], k: int = 30, viewpoint: tuple[float, float, float] | None = None
+) -> NDArray[np.float64]: ...
+def statistical_outliers(
+    points: NDArray[np.float64], nb_neighbors: int = 20, std_ratio: float = 2.0
+) -> NDArray[np.int64]: ...
+def radius_outliers(points: NDArray[np.float64], nb_points: int, radius: float) -> NDArray[np.int64]: ...
+def bench_sensing(
+    input: _Path,
+    reps: int = 20,
+    warmup: int = 3,
+    threads: int = 1,
+    tasks: Sequence[str] = ...,
+    save_depth: _Path | None = None,
+    save_seg: _Path | None = None,
+) -> list[str]: ...
+
+# reconstruct
+def reconstruct(
+    scene: _Path,
+    observation: _Path | None,
+    method: str,
+    out_dir: _Path,
+    model: Any = None,
+    retrieval: RetrievalSource | None = None,
+    upsampling_steps: int | None = None,
+    threshold: float | None = None,
+    cache_dir: _Path | None = None,
+    metrics_points: int = 0,
+    observe: ObserveParams | None = None,
+) -> ReconstructReport: ...
+def training_samples(
+    scenes: _Path, observe: ObserveParams, cloud_points: int | None = None, query_points: int | None = None
+) -> dict[str, Any]: ...
+def mesh_contains(mesh: _Path, points: NDArray[np.float64]) -> NDArray[np.bool_]: ...
+def show_replica(scene: _Path, replica: _Path, out: _Path, width: int = 360, height: int = 270) -> None: ...
+
+# sim and labels
+def simulate_grasp(
+    scene_path: _Path,
+    gripper: Gripper,
+    pose: Sequence[float],
+    width: float,
+    target: int,
+    seed: int,
+    config: GraspConfig | None = None,
+) -> dict[str, Any]: ...
+def cloud_collisions(
+    gripper: Gripper,
+    poses: Sequence[Sequence[float]],
+    widths: Sequence[float],
+    points: NDArray[np.float64],
+    min_points: int = 3,
+    config: GraspConfig | None = None,
+) -> list[bool]: ...
+def bench_can_grasp(variant: str = "both", trials: int = 20, warmup: int = 3, label: str = "default") -> list[str]: ...
+def label_scene(
+    scene_path: _Path, gripper: Gripper, config: LabelConfig, seed: int, out: _Path, show_progress: bool = True
+) -> LabelReport: ...
+def label_trials(
+    scene_path: _Path, gripper: Gripper, config: LabelConfig, seed: int, candidates: bytes, first: int
+) -> bytes: ...
+
+# geometry
+def nearest_points(
+    points: NDArray[np.float64], queries: NDArray[np.float64]
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]: ...
+def rotations_to_quaternions(rotations: NDArray[np.float64]) -> NDArray[np.float64]: ...
+def quaternions_to_rotations(quaternions: NDArray[np.float64]) -> NDArray[np.float64]: ...
+def nearest_rotations(matrices: NDArray[np.float64]) -> NDArray[np.float64]: ...
+def write_atomic(path: _Path, data: bytes) -> None: ...
+
+# env
+def env_defaults() -> dict[str, Any]: ...
+
+@final
+class GraspEnvs:
+    """A batch of grasp envs over one scene set (the Gymnasium envs' core)."""
+
+    def __new__(cls, *args: Any, **kwargs: Any) -> GraspEnvs: ...
+    def spec(self) -> dict[str, Any]: ...
+    def reset(self, *args: Any, **kwargs: Any) -> Any: ...
+    def step(self, actions: NDArray[np.float64]) -> Any: ...
+    def render_rgb(self, index: int, width: int, height: int) -> NDArray[np.uint8]: ...
+    def render_depth(self, index: int) -> NDArray[np.float32]: ...
+    def grasp_to_action(self, pose: Sequence[float], width: float) -> list[float]: ...
