@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_stubs_match_the_extension():
     p = subprocess.run(
-        [sys.executable, "-m", "mypy.stubtest", "r2s2r._r2s2r", "--ignore-missing-stub"],
+        [sys.executable, "-m", "mypy.stubtest", "r2s2r._r2s2r"],
         capture_output=True,
         text=True,
         cwd=os.path.dirname(os.path.dirname(r2s2r.__file__)),

@@ -21,8 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-
-TABLE_ID = 65535
+from r2s2r._r2s2r import TABLE_ID
 
 Policy = Callable[[dict], dict]
 

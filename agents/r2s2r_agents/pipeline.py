@@ -19,6 +19,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 
 from r2s2r_agents.progress import lines_only
+from r2s2r_agents.report import write_atomic
 
 #: Replica methods: ``gt`` labels the original scene itself (the paper's ground-truth baseline).
 METHODS = ("gt", "convonet", "retrieval", "hull")
@@ -111,10 +112,7 @@ def replica(work: Work, scene: str, method: str, seed: int = 0, train_scenes: st
             cache_dir=work.path("cache", ""),
             seed=seed,
         )
-        tmp = done + ".tmp"
-        with open(tmp, "w") as f:
-            json.dump({"replica": os.path.relpath(r["replica"], folder), "notes": r["notes"]}, f)
-        os.replace(tmp, done)
+        write_atomic(done, json.dumps({"replica": os.path.relpath(r["replica"], folder), "notes": r["notes"]}))
     with open(done) as f:
         return os.path.join(folder, json.load(f)["replica"])
 

@@ -8,12 +8,21 @@ import math
 import os
 
 
-def write_atomic(path: str, data: str | bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file, so a reader never sees half of it."""
-    tmp = path + ".tmp"
-    with open(tmp, "wb" if isinstance(data, bytes) else "w", newline=None if isinstance(data, bytes) else "") as f:
-        f.write(data)
-    os.replace(tmp, path)
+def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
+    """Write ``data`` (text as UTF-8) to ``path`` through the core's atomic write (a uniquely named
+    temporary sibling, then a rename), so a reader never sees half of it."""
+    from r2s2r import _r2s2r
+
+    _r2s2r.write_atomic(os.fspath(path), data.encode() if isinstance(data, str) else data)
+
+
+def save_torch_atomic(obj, path: str | os.PathLike) -> None:
+    """``torch.save`` of ``obj`` to ``path``, written atomically."""
+    import torch
+
+    buf = io.BytesIO()
+    torch.save(obj, buf)
+    write_atomic(path, buf.getvalue())
 
 
 def write_csv(path: str, rows: list[dict], columns: list[str] | None = None) -> None:

@@ -108,11 +108,44 @@ pub fn with_fields<T: Serialize + DeserializeOwned>(
     class: &str,
     fields: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<T> {
-    let mut value = serde_json::to_value(base).map_err(|e| Error::Argument(format!("{class}: {e}")))?;
-    if let Some(f) = fields {
-        merge(&mut value, json_of(f.as_any(), class)?, "", class)?;
+    let start = serde_json::to_value(base).map_err(|e| Error::Argument(format!("{class}: {e}")))?;
+    let mut value = start.clone();
+    let update = match fields {
+        Some(f) => json_of(f.as_any(), class)?,
+        None => Value::Object(Map::new()),
+    };
+    merge(&mut value, update.clone(), "", class)?;
+    serde_json::from_value(value).map_err(|e| {
+        // serde names the type, not the field: find the field whose value alone is refused.
+        let field = leaves(&update, "").into_iter().find(|(path, leaf)| {
+            let mut one = start.clone();
+            merge(&mut one, nest(path, leaf.clone()), "", class).is_ok() && serde_json::from_value::<T>(one).is_err()
+        });
+        match field {
+            Some((path, leaf)) => Error::Argument(format!("{class}.{path}: value {leaf}: {e}")).into(),
+            None => Error::Argument(format!("{class}: {e}")).into(),
+        }
+    })
+}
+
+/// The leaf values of `v` by dotted path (a dict with a `kind` is one leaf).
+fn leaves(v: &Value, path: &str) -> Vec<(String, Value)> {
+    match v {
+        Value::Object(m) if !m.contains_key("kind") => m
+            .iter()
+            .flat_map(|(k, x)| leaves(x, &if path.is_empty() { k.clone() } else { format!("{path}.{k}") }))
+            .collect(),
+        _ => vec![(path.to_string(), v.clone())],
     }
-    Ok(serde_json::from_value(value).map_err(|e| Error::Argument(format!("{class}: {e}")))?)
+}
+
+/// `{"a": {"b": leaf}}` of the path `a.b`.
+fn nest(path: &str, leaf: Value) -> Value {
+    path.rsplit('.').fold(leaf, |inner, key| {
+        let mut m = Map::new();
+        m.insert(key.to_string(), inner);
+        Value::Object(m)
+    })
 }
 
 /// The JSON text of a core value.

@@ -13,9 +13,10 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+from r2s2r import _r2s2r
+from r2s2r._r2s2r import TABLE_ID
 from r2s2r.label import load_labels
 
-TABLE_ID = 65535
 CONTACT_RADIUS = 0.005
 
 FIELDS = {
@@ -106,12 +107,9 @@ def load_targets(path: str | os.PathLike, crop: float = 0.35, radius: float = CO
     tb = np.zeros((m, 3), dtype=np.float32)
     tw = np.zeros(m, dtype=np.float32)
     if len(c_all):
-        nearest = np.empty(m, dtype=np.int64)
-        dist = np.empty(m)
-        for s in range(0, m, 4096):  # chunks keep the distance matrix small
-            d2 = ((pts[s : s + 4096, None, :].astype(np.float64) - c_all[None]) ** 2).sum(-1)
-            nearest[s : s + 4096] = d2.argmin(1)
-            dist[s : s + 4096] = np.sqrt(d2.min(1))
+        nearest, dist = _r2s2r.nearest_points(
+            np.ascontiguousarray(c_all, dtype=np.float64), np.ascontiguousarray(pts, dtype=np.float64)
+        )
         positive = dist <= radius
         ta[positive] = a_all[nearest[positive]]
         tb[positive] = b_all[nearest[positive]]

@@ -18,6 +18,7 @@ from r2s2r_agents.cgn.dataset import load_targets, sample
 from r2s2r_agents.cgn.loss import LossConfig, cgn_loss
 from r2s2r_agents.cgn.model import CGNConfig, ContactGraspNet, gather
 from r2s2r_agents.progress import progress as show
+from r2s2r_agents.report import save_torch_atomic
 
 FORMAT = "r2s2r-cgn"
 VERSION = 1
@@ -84,9 +85,7 @@ def save_checkpoint(path: str, net: ContactGraspNet, args: TrainArgs, extra: dic
         **extra,
     }
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    tmp = f"{path}.tmp"
-    torch.save(ckpt, tmp)
-    os.replace(tmp, path)
+    save_torch_atomic(ckpt, path)
 
 
 def train(args: TrainArgs) -> dict:

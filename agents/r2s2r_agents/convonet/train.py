@@ -15,6 +15,7 @@ points).
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 import time
@@ -26,6 +27,7 @@ import torch.nn.functional as F
 
 from r2s2r_agents.convonet.model import ConvONet, ConvONetConfig
 from r2s2r_agents.progress import progress as show
+from r2s2r_agents.report import save_torch_atomic, write_atomic
 
 
 @dataclass
@@ -71,9 +73,9 @@ def load_observation(args: TrainArgs, h, seed: int) -> dict:
     d = reconstruct.training_samples(args.scenes, noise=args.noise, seed=seed, cloud_points=3000, query_points=4096)
     d["categories"] = np.array(d["categories"])
     os.makedirs(args.cache_dir, exist_ok=True)
-    tmp = path + ".tmp.npz"
-    np.savez_compressed(tmp, **d)
-    os.replace(tmp, path)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **d)
+    write_atomic(path, buf.getvalue())
     return d
 
 
@@ -152,9 +154,7 @@ def train(args: TrainArgs) -> dict:
         "train": {k: v for k, v in asdict(args).items() if k not in ("scenes", "out", "cache_dir", "config")},
     }
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    tmp = args.out + ".tmp"
-    torch.save(ckpt, tmp)
-    os.replace(tmp, args.out)
+    save_torch_atomic(ckpt, args.out)
     return {
         "out": args.out,
         "val_iou": best["val_iou"],

@@ -22,6 +22,7 @@ import os
 
 import numpy as np
 import torch
+from r2s2r import _r2s2r
 
 REQUIRED = {
     "object_tsdfs": 4,
@@ -34,52 +35,17 @@ REQUIRED = {
 
 
 def rotation_to_quaternion(r: np.ndarray) -> np.ndarray:
-    """Unit quaternions xyzw (..., 4) of rotation matrices (..., 3, 3), with w >= 0 (Shepperd's method)."""
+    """Unit quaternions xyzw (..., 4) of rotation matrices (..., 3, 3), with w >= 0 (the core's conversion)."""
     r = np.asarray(r, dtype=np.float64)
-    m = r.reshape(-1, 3, 3)
-    tr = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
-    diag = np.stack([m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]], axis=1)
-    # Pick the largest of 4w², 4x², 4y², 4z² per matrix to divide by, so no division is ill-conditioned.
-    case = np.argmax(np.concatenate([tr[:, None], diag], axis=1), axis=1)
-    q = np.empty((len(m), 4))
-    for c in range(4):
-        s = case == c
-        if not s.any():
-            continue
-        a = m[s]
-        if c == 0:
-            t = 2.0 * np.sqrt(1.0 + tr[s])
-            q[s] = np.stack(
-                [(a[:, 2, 1] - a[:, 1, 2]) / t, (a[:, 0, 2] - a[:, 2, 0]) / t, (a[:, 1, 0] - a[:, 0, 1]) / t, t / 4], 1
-            )
-        else:
-            i = c - 1
-            j, k = (i + 1) % 3, (i + 2) % 3
-            t = 2.0 * np.sqrt(np.maximum(1.0 + a[:, i, i] - a[:, j, j] - a[:, k, k], 1e-300))
-            qq = np.empty((s.sum(), 4))
-            qq[:, i] = t / 4
-            qq[:, j] = (a[:, j, i] + a[:, i, j]) / t
-            qq[:, k] = (a[:, k, i] + a[:, i, k]) / t
-            qq[:, 3] = (a[:, k, j] - a[:, j, k]) / t
-            q[s] = qq
-    q *= np.where(q[:, 3:] < 0, -1.0, 1.0)
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    return q.reshape(r.shape[:-2] + (4,))
+    q = _r2s2r.rotations_to_quaternions(np.ascontiguousarray(r.reshape(-1, 3, 3)))
+    return q.reshape(*r.shape[:-2], 4)
 
 
 def quaternion_to_rotation(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) of quaternions xyzw (..., 4); the input is normalised first."""
+    """Rotation matrices (..., 3, 3) of quaternions xyzw (..., 4), each normalised first (the core's conversion)."""
     q = np.asarray(q, dtype=np.float64)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        -2,
-    )
+    r = _r2s2r.quaternions_to_rotations(np.ascontiguousarray(q.reshape(-1, 4)))
+    return r.reshape(*q.shape[:-1], 3, 3)
 
 
 def annotate(

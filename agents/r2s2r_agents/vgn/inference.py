@@ -25,6 +25,8 @@ import os
 import numpy as np
 import torch
 import torch.nn.functional as F
+from r2s2r import _r2s2r
+from r2s2r._r2s2r import TABLE_ID
 
 from r2s2r_agents.vgn.dataset import quaternion_to_rotation
 from r2s2r_agents.vgn.model import VGN, VGNConfig
@@ -80,7 +82,6 @@ def max_filter4(vol: np.ndarray) -> np.ndarray:
     return F.max_pool3d(t, kernel_size=4, stride=1)[0, 0].numpy()
 
 
-TABLE_ID = 65535
 FINGER_DEPTH = 0.05  # VGN's finger depth: points up to this far behind the TCP lie between the fingers
 FINGER_HALF_THICKNESS = 0.01  # half the Panda fingertip's extent across the closing axis, m
 
@@ -126,10 +127,9 @@ def nearest_object(
         inside = np.all((tcp >= a) & (tcp <= b), axis=1)
         if not len(p) or not inside.any():
             continue
-        d = np.full(len(tcp), np.inf)
-        for s in range(0, len(tcp), 256):  # chunks keep the distance matrix small
-            d2 = ((tcp[s : s + 256, None, :] - p[None]) ** 2).sum(-1)
-            d[s : s + 256] = d2.min(1)
+        _, d = _r2s2r.nearest_points(
+            np.ascontiguousarray(p, dtype=np.float64), np.ascontiguousarray(tcp, dtype=np.float64)
+        )
         d[~inside] = np.inf
         closer = d < best
         best[closer], out[closer] = d[closer], k
@@ -281,7 +281,7 @@ def predict_observation(model: VGN, obs: dict, *, size: float = 0.30, **kw) -> d
     views = {"depth": obs["depth"], "masks": seg, "intrinsics": obs["intrinsics"], "extrinsics": obs["extrinsics"]}
     points, point_ids = sensing.fused_cloud(views)
     ids = np.unique(point_ids)
-    ids = ids[(ids != 0) & (ids != 65535)]
+    ids = ids[(ids != 0) & (ids != TABLE_ID)]
     r = model.cfg.resolution
     grids, origins, voxel = [], [], size / r
     for i in ids:

@@ -15,6 +15,7 @@ import numpy as np
 import torch
 
 from r2s2r_agents.progress import progress as show
+from r2s2r_agents.report import save_torch_atomic
 from r2s2r_agents.vgn.dataset import VGNDataset, collate
 from r2s2r_agents.vgn.loss import vgn_loss
 from r2s2r_agents.vgn.model import VGN, VGNConfig
@@ -94,7 +95,5 @@ def train(args: TrainArgs) -> dict:
     }
     out = os.fspath(args.out)
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-    tmp = out + ".tmp"
-    torch.save(ckpt, tmp)
-    os.replace(tmp, out)
+    save_torch_atomic(ckpt, out)
     return {"out": out, "loss": history, "seconds": seconds, "samples": n}

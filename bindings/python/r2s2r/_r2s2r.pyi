@@ -11,6 +11,64 @@ from numpy.typing import NDArray
 _Path = str | os.PathLike[str]
 
 __version__: str
+__all__ = [
+    "BACKGROUND_ID",
+    "CAMERA_RIGS",
+    "CameraRig",
+    "GraspConfig",
+    "GraspEnvs",
+    "Gripper",
+    "LABEL_THRESHOLD",
+    "LABEL_TRIALS",
+    "LabelConfig",
+    "LabelPlan",
+    "LabelReport",
+    "MAX_DEPTH",
+    "NOISE_MODELS",
+    "NoiseModel",
+    "ObserveParams",
+    "ObserveReport",
+    "R2S2RError",
+    "REASON_NAMES",
+    "RECONSTRUCT_METHODS",
+    "ReconstructReport",
+    "RetrievalSource",
+    "TABLE_ID",
+    "__version__",
+    "bench_can_grasp",
+    "bench_objects",
+    "bench_sensing",
+    "cloud_collisions",
+    "describe_scene",
+    "env_defaults",
+    "estimate_normals",
+    "fused_cloud",
+    "generate_objects",
+    "generate_scenes",
+    "import_object",
+    "label_scene",
+    "label_trials",
+    "load_observation",
+    "mesh_contains",
+    "nearest_points",
+    "nearest_rotations",
+    "object_clouds",
+    "observe",
+    "quaternions_to_rotations",
+    "radius_outliers",
+    "rearrange_scenes",
+    "reconstruct",
+    "rotations_to_quaternions",
+    "show_grasps",
+    "show_replica",
+    "show_scene",
+    "simulate_grasp",
+    "statistical_outliers",
+    "training_samples",
+    "tsdf_fuse",
+    "voxel_down_sample",
+    "write_atomic",
+]
 
 class R2S2RError(Exception):
     """An r2s2r operation failed; the message names the file, the field and the value."""
@@ -326,12 +384,56 @@ def env_defaults() -> dict[str, Any]: ...
 
 @final
 class GraspEnvs:
-    """A batch of grasp envs over one scene set (the Gymnasium envs' core)."""
+    """A batch of grasp envs over one scene set (the Gymnasium envs' core); ``r2s2r.envs`` wraps it."""
 
-    def __new__(cls, *args: Any, **kwargs: Any) -> GraspEnvs: ...
+    def __new__(
+        cls,
+        scenes: _Path,
+        split: str,
+        urdf: _Path,
+        manifest: _Path,
+        package_root: _Path | None,
+        *,
+        num_envs: int,
+        replica: _Path | None,
+        variant: str,
+        target: str,
+        obs_mode: str,
+        rig: str,
+        cameras: int,
+        camera_radius: float,
+        camera_height: float,
+        image_width: int,
+        image_height: int,
+        noise: str,
+        noise_level: float,
+        planner_noise: float,
+        points: int,
+        tsdf_resolution: int,
+        clutter: bool,
+        max_attempts: int,
+        max_failures: int,
+        workspace: Sequence[float] | None,
+        grasp_config: str | None,
+    ) -> GraspEnvs: ...
     def spec(self) -> dict[str, Any]: ...
-    def reset(self, *args: Any, **kwargs: Any) -> Any: ...
-    def step(self, actions: NDArray[np.float64]) -> Any: ...
+    def reset(
+        self,
+        indices: Sequence[int],
+        seeds: Sequence[int],
+        *,
+        scene_index: int | None = None,
+        scene_id: str | None = None,
+        variant: str | None = None,
+        target: str | None = None,
+    ) -> tuple[dict[str, NDArray[Any]], list[dict[str, Any]]]: ...
+    def step(
+        self, actions: NDArray[np.float64]
+    ) -> tuple[
+        dict[str, NDArray[Any]], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], list[dict[str, Any]]
+    ]: ...
     def render_rgb(self, index: int, width: int, height: int) -> NDArray[np.uint8]: ...
     def render_depth(self, index: int) -> NDArray[np.float32]: ...
     def grasp_to_action(self, pose: Sequence[float], width: float) -> list[float]: ...
+    def episodes(self) -> list[Any]: ...
+    def replay(self, episodes: list[Any]) -> None: ...

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 
 def add_parser(sub) -> None:
+    from r2s2r._r2s2r import NOISE_MODELS, LabelConfig
+
     p = sub.add_parser(
         "label",
         help="sample grasp candidates on a scene or replica and label them by noisy trials",
@@ -16,14 +18,32 @@ def add_parser(sub) -> None:
     )
     p.add_argument("scene", help="a scene or replica .json file")
     p.add_argument("--gripper", default="panda", help="a shipped gripper name or a folder with URDF + manifest.json")
-    p.add_argument("--candidates", type=int, default=1000, help="candidate slots (default 1000)")
-    p.add_argument("--trials", type=int, default=5, help="noisy trials per candidate, K (default 5)")
-    p.add_argument("--threshold", type=float, default=0.7, help="mean success for a positive (default 0.7)")
+    c = LabelConfig()
+    t, rig = c.labels, c.observe["rig"]
+    p.add_argument("--candidates", type=int, default=c.candidates, help=f"candidate slots (default {c.candidates})")
+    p.add_argument(
+        "--trials", type=int, default=t["trials"], help=f"noisy trials per candidate, K (default {t['trials']})"
+    )
+    p.add_argument(
+        "--threshold",
+        type=float,
+        default=t["threshold"],
+        help=f"mean success for a positive (default {t['threshold']})",
+    )
     p.add_argument("--sampler", choices=["antipodal", "vgn", "mixed"], default="antipodal", help="candidate sampler")
-    p.add_argument("--cameras", type=int, default=6, help="ring cameras for the training inputs (default 6)")
-    p.add_argument("--noise", choices=["none", "kinect", "gamma"], default="kinect", help="their depth noise")
-    p.add_argument("--planner-noise", type=float, default=1.0, help="planner noise scale, 0 = none (default 1)")
-    p.add_argument("--chunk", type=int, default=50, help="candidates per saved chunk (default 50)")
+    p.add_argument(
+        "--cameras",
+        type=int,
+        default=rig["count"],
+        help=f"ring cameras for the training inputs (default {rig['count']})",
+    )
+    noise = c.observe["noise"]["kind"]
+    p.add_argument("--noise", choices=NOISE_MODELS, default=noise, help=f"their depth noise (default {noise})")
+    scale = c.trial["planner"]["noise_scale"]
+    p.add_argument(
+        "--planner-noise", type=float, default=scale, help=f"planner noise scale, 0 = none (default {scale})"
+    )
+    p.add_argument("--chunk", type=int, default=c.chunk, help=f"candidates per saved chunk (default {c.chunk})")
     p.add_argument("--seed", type=int, default=0, help="seed of candidates, trials and sensor noise (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument(

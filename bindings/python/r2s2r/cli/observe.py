@@ -4,6 +4,8 @@ from __future__ import annotations
 
 
 def add_parser(sub) -> None:
+    from r2s2r._r2s2r import CAMERA_RIGS, NOISE_MODELS, CameraRig, ObserveParams
+
     p = sub.add_parser(
         "observe",
         help="render noisy posed depth and instance masks of a scene",
@@ -12,15 +14,20 @@ def add_parser(sub) -> None:
         "depth-camera noise, and writes depth, masks, intrinsics and extrinsics to an .npz.",
     )
     p.add_argument("scene", help="a scene .json file")
-    p.add_argument("--cameras", type=int, default=6, help="cameras on the rig (default 6)")
-    p.add_argument("--rig", choices=["ring", "hemisphere", "side"], default="ring", help="camera layout (default ring)")
-    p.add_argument("--radius", type=float, default=0.6, help="rig radius, m (default 0.6)")
-    p.add_argument("--height", type=float, default=0.5, help="camera height, m (default 0.5)")
+    rig, o = CameraRig(), ObserveParams()
+    p.add_argument("--cameras", type=int, default=rig.count, help=f"cameras on the rig (default {rig.count})")
+    p.add_argument("--rig", choices=CAMERA_RIGS, default=rig.kind, help=f"camera layout (default {rig.kind})")
+    p.add_argument("--radius", type=float, default=rig.radius, help=f"rig radius, m (default {rig.radius})")
+    p.add_argument("--height", type=float, default=rig.height, help=f"camera height, m (default {rig.height})")
+    noise = o.noise["kind"]
     p.add_argument(
-        "--noise", choices=["none", "kinect", "gamma"], default="kinect", help="depth noise (default kinect)"
+        "--noise",
+        choices=NOISE_MODELS,
+        default=noise,
+        help=f"depth noise (default {noise}, as ObserveParams; kinect is SimKinect, the paper's sensor)",
     )
-    p.add_argument("--level", type=float, default=1.0, help="noise level, 0 = none (default 1)")
-    p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    p.add_argument("--level", type=float, default=o.level, help=f"noise level, 0 = none (default {o.level})")
+    p.add_argument("--seed", type=int, default=o.seed, help=f"noise seed (default {o.seed})")
     p.add_argument("--out", required=True, help="the .npz to write (atomically)")
     p.set_defaults(run=run)
 

@@ -6,6 +6,8 @@ import sys
 
 
 def add_parser(sub) -> None:
+    from r2s2r._r2s2r import RECONSTRUCT_METHODS, RetrievalSource
+
     p = sub.add_parser(
         "reconstruct",
         help="build the replica of an observed scene (ConvONet + MISE, retrieval, hull or ground truth)",
@@ -16,12 +18,17 @@ def add_parser(sub) -> None:
     )
     p.add_argument("obs", help="an observation .npz from `r2s2r observe`")
     p.add_argument("--scene", required=True, help="the observed scene's .json")
-    p.add_argument("--method", choices=["convonet", "retrieval", "gt", "hull"], default="convonet")
-    p.add_argument("--checkpoint", default=None, help="ConvONet checkpoint (default: scenes/models/convonet.pt)")
+    p.add_argument("--method", choices=RECONSTRUCT_METHODS, default="convonet")
+    p.add_argument("--checkpoint", default=None, help="ConvONet checkpoint (default: the shipped one)")
     p.add_argument("--train-scenes", default=None, help="retrieval database: objects of these scenes")
-    p.add_argument("--per-category", type=int, default=8, help="retrieval database size without --train-scenes")
-    p.add_argument("--upsampling-steps", type=int, default=2, help="MISE refinements of 32³ (default 2: 128³)")
-    p.add_argument("--threshold", type=float, default=0.2, help="occupancy probability of the surface (default 0.2)")
+    per = RetrievalSource().per_category
+    p.add_argument(
+        "--per-category", type=int, default=None, help=f"retrieval database size without --train-scenes (default {per})"
+    )
+    p.add_argument(
+        "--upsampling-steps", type=int, default=None, help="MISE refinements of 32³ (default: the core's, 2)"
+    )
+    p.add_argument("--threshold", type=float, default=None, help="occupancy probability of the surface (default 0.2)")
     p.add_argument("--cache", default=None, help="convex decomposition cache directory")
     p.add_argument("--seed", type=int, default=0, help="seed (reconstruction itself is deterministic; default 0)")
     p.add_argument("--out", required=True, help="REPLICA.json to write (meshes go beside it, in meshes/)")

@@ -15,12 +15,11 @@ import numpy as np
 from gymnasium import spaces
 
 from r2s2r import _r2s2r, shipped
-from r2s2r.sim import gripper_files
 
-#: Largest depth value in an observation, m (the renderer's ray length).
-MAX_DEPTH = 100.0
-#: Instance ids: 0 background, 65535 table, object index + 1.
-TABLE_ID = 65535
+# MAX_DEPTH: the renderer's ray length, m; TABLE_ID: the table's instance id (0 is background,
+# object index + 1 the objects). Both are the core's.
+from r2s2r._r2s2r import MAX_DEPTH, TABLE_ID  # noqa: E402
+from r2s2r.sim import gripper_files
 
 
 def scene_dir(scenes: str | os.PathLike) -> str:
