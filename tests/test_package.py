@@ -161,12 +161,9 @@ print(r2s2r.shipped.scenes())
 
 
 def test_wheels_install_and_run_outside_the_checkout(tmp_path):
-    """Both wheels, built here and installed into a fresh venv outside the checkout: the env, the
-    CLI's reconstruct with ConvONet and the quick demo run from the installed files alone.
-
-    The venv's third-party dependencies (torch's CUDA wheels are 4 GB) come from the test
-    environment's site-packages through a path file (a path file adds folders, not the editable
-    installs inside them); r2s2r and r2s2r-agents themselves are the wheels'."""
+    """Both wheels, built here and installed with their dependencies into a fresh venv outside the
+    checkout: the env, the CLI's reconstruct with ConvONet and the quick demo run from the
+    installed files alone."""
     env = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "PYTHONPATH")}
     wheels = tmp_path / "wheels"
     maturin = Path(sys.executable).parent / "maturin"
@@ -182,13 +179,9 @@ def test_wheels_install_and_run_outside_the_checkout(tmp_path):
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     py = venv / "bin" / "python"
-    site = subprocess.run(
-        [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], capture_output=True, text=True
-    ).stdout.strip()
-    deps = [p for p in sys.path if p.endswith("site-packages")]
-    Path(site, "_test_dependencies.pth").write_text("\n".join(deps) + "\n")
+    # Dependencies at the project's pinned versions, from pip's cache when it has them.
     subprocess.run(
-        [str(py), "-m", "pip", "install", "-q", "--no-deps", *map(str, sorted(wheels.glob("*.whl")))],
+        [str(py), "-m", "pip", "install", "-q", "-c", ROOT / "requirements.txt", *sorted(wheels.glob("*.whl"))],
         check=True, env=env,
     )  # fmt: skip
     work = tmp_path / "elsewhere"
@@ -210,3 +203,16 @@ def test_wheels_install_and_run_outside_the_checkout(tmp_path):
     assert (work / "rep" / "r.json").exists()
     out = run(cli, "demo", "--quick", "--out", work / "demo")
     assert (work / "demo" / "report.md").exists() and "CGN" in out
+
+
+def test_scene_loads_summarises_and_pickles_as_its_path(tmp_path):
+    from r2s2r import scenes, shipped
+
+    path = shipped.scenes() / "test_0000.json"
+    s = scenes.load(path)
+    summary = s.summary()
+    assert s.id == summary.id == "test_0000" and len(s) == len(summary.objects) == len(scenes.describe(path)["objects"])
+    again = pickle.loads(pickle.dumps(s))
+    assert again.summary() == summary
+    saved = s.save(tmp_path / "copy")
+    assert scenes.describe(saved)["objects"] == summary.to_dict()["objects"]

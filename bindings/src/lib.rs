@@ -34,6 +34,9 @@ fn constants(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("RECONSTRUCT_METHODS", stage::ReconstructMethod::NAMES.to_vec())?;
     m.add("NOISE_MODELS", sensing::NoiseModel::NAMES.to_vec())?;
     m.add("CAMERA_RIGS", sensing::CameraRig::NAMES.to_vec())?;
+    let scenes = r2s2r_env::scene::SceneParams::default();
+    m.add("MIN_OBJECTS", scenes.min_objects)?;
+    m.add("MAX_OBJECTS", scenes.max_objects)?;
     Ok(())
 }
 

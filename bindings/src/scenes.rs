@@ -1,65 +1,82 @@
 //! `r2s2r.scenes`: sampling, rearranging, loading and summarising scenes.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use pyo3::prelude::*;
-use r2s2r_env::objects::{ObjectSet, ObjectSetParams, Split};
-use r2s2r_env::scene::{self, Scene, SceneParams};
+use r2s2r_env::objects::Split;
+use r2s2r_env::scene::{self, SceneParams};
+use r2s2r_env::stage::{SceneSummary, describe_scene_file, generate_scene_dir, rearrange_scene_dir};
 
 use crate::detach::{progress, run};
 use crate::error::Error;
+use crate::values::value_class;
 
-fn parse_split(split: &str) -> Result<Split, Error> {
-    split.parse().map_err(Error::Argument)
+value_class!(
+    /// What a scene holds: its id, source (ground truth, rearranged, or a replica and its
+    /// method), seed, table, and per object its id, category, mass, friction, pose and mesh sizes.
+    PySceneSummary(SceneSummary) as "SceneSummary", new: none
+);
+
+/// A scene loaded from its file (and its meshes), validated. Pickles as its path.
+#[pyclass(module = "r2s2r._r2s2r", name = "Scene", frozen)]
+pub struct PyScene {
+    scene: Arc<scene::Scene>,
+    path: PathBuf,
 }
 
-fn scene_params(min_objects: usize, max_objects: usize) -> SceneParams {
-    SceneParams { min_objects, max_objects, ..SceneParams::default() }
+#[pymethods]
+impl PyScene {
+    /// Loads and validates the scene file `path`.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let p = path.clone();
+        let s = run(py, move || Ok(scene::load_scene(&p)?))?;
+        Ok(PyScene { scene: Arc::new(s), path })
+    }
+
+    /// The scene's id.
+    #[getter]
+    fn id(&self) -> String {
+        self.scene.id.clone()
+    }
+
+    /// The file it was loaded from.
+    #[getter]
+    fn path(&self) -> PathBuf {
+        self.path.clone()
+    }
+
+    /// Its summary: source, seed, table, objects.
+    fn summary(&self) -> PySceneSummary {
+        PySceneSummary(SceneSummary::of(&self.scene))
+    }
+
+    /// Writes the scene (JSON and meshes) into the folder `dir`; returns the scene file's path.
+    fn save(&self, py: Python<'_>, dir: PathBuf) -> PyResult<PathBuf> {
+        let s = self.scene.clone();
+        run(py, move || Ok(scene::save_scene(&s, &dir)?))
+    }
+
+    fn __len__(&self) -> usize {
+        self.scene.objects.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Scene.load({:?})", self.path)
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (PathBuf,))> {
+        Ok((slf.get_type().getattr("load")?, (slf.get().path.clone(),)))
+    }
 }
 
-/// A JSON summary of a scene: id, source, and per object its id, category, mass and pose.
-pub(crate) fn summary(s: &Scene) -> serde_json::Value {
-    let objects: Vec<serde_json::Value> = s
-        .objects
-        .iter()
-        .map(|o| {
-            let t = o.pose.translation.vector;
-            let q = o.pose.rotation.quaternion();
-            serde_json::json!({
-                "object": o.model.id,
-                "category": o.category().name(),
-                "mass": o.model.mass,
-                "friction": o.model.friction,
-                "position": [t.x, t.y, t.z],
-                "quaternion": [q.i, q.j, q.k, q.w],
-                "triangles": o.model.mesh.triangles.len(),
-                "parts": o.model.parts.len(),
-            })
-        })
-        .collect();
-    serde_json::json!({
-        "id": s.id,
-        "source": serde_json::to_value(&s.source).expect("source serialises"),
-        "seed": s.seed,
-        "table": serde_json::to_value(&s.table).expect("table serialises"),
-        "objects": objects,
-    })
-}
-
-/// Samples `count` scenes from one split and writes them into `out` atomically.
-///
-/// Args:
-///     split: "train" or "test".
-///     count: number of scenes.
-///     seed: scene seed; the same seed gives the same bytes.
-///     out: output directory (replaced as a whole when the run succeeds).
-///     object_seed: seed of the object set.
-///     min_objects, max_objects: objects per scene.
-///
-/// Returns:
-///     str: a JSON list of scene summaries.
+/// Samples `count` scenes of `split` ("train" or "test") into the folder `out`, written whole
+/// or not at all; the same seed gives the same bytes. `object_seed` is the object set's seed,
+/// `min_objects` and `max_objects` bound the objects per scene (default: the core's). Returns
+/// the scenes' summaries.
 #[pyfunction]
-#[pyo3(signature = (split, count, seed, out, object_seed=0, min_objects=5, max_objects=10))]
+#[pyo3(signature = (split, count, seed, out, object_seed=0, min_objects=None, max_objects=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn generate_scenes(
     py: Python<'_>,
@@ -68,65 +85,43 @@ pub fn generate_scenes(
     seed: u64,
     out: PathBuf,
     object_seed: u64,
-    min_objects: usize,
-    max_objects: usize,
-) -> PyResult<String> {
-    let split = parse_split(split)?;
-    if count == 0 {
-        return Err(Error::Argument("count: value 0 must be at least 1".into()).into());
-    }
-    run(py, move || {
-        let set = ObjectSet::generate(&ObjectSetParams { seed: object_seed, ..Default::default() });
+    min_objects: Option<usize>,
+    max_objects: Option<usize>,
+) -> PyResult<Vec<PySceneSummary>> {
+    let split: Split = split.parse().map_err(Error::Argument)?;
+    let mut params = SceneParams::default();
+    params.min_objects = min_objects.unwrap_or(params.min_objects);
+    params.max_objects = max_objects.unwrap_or(params.max_objects);
+    let out = run(py, move || {
         let bar = progress(count, "scenes");
-        let scenes =
-            scene::generate_scenes(&set, split, count, seed, &scene_params(min_objects, max_objects), &|| bar.inc(1))?;
+        let s = generate_scene_dir(split, count, seed, object_seed, &params, &out, &|| bar.inc(1))?;
         bar.finish_and_clear();
-        scene::save_scene_dir(&scenes, &out)?;
-        Ok(serde_json::Value::Array(scenes.iter().map(summary).collect()).to_string())
-    })
+        Ok(s)
+    })?;
+    Ok(out.into_iter().map(PySceneSummary).collect())
 }
 
-/// Rearranges every scene in `src`: same objects, new poses, settled again.
-///
-/// Args:
-///     src: a directory of scene files.
-///     seed: seed of the new poses.
-///     out: output directory (written atomically).
-///
-/// Returns:
-///     str: a JSON list of scene summaries.
+/// Rearranges every scene in the folder `src` (same objects, new poses, settled again) into
+/// the folder `out`, written whole or not at all. Returns the new scenes' summaries.
 #[pyfunction]
-#[pyo3(signature = (src, seed, out))]
-pub fn rearrange_scenes(py: Python<'_>, src: PathBuf, seed: u64, out: PathBuf) -> PyResult<String> {
-    run(py, move || {
-        let scenes = scene::load_scene_dir(&src)?;
-        let bar = progress(scenes.len(), "rearrange");
-        let params = SceneParams::default();
-        let new: Vec<Scene> = scenes
-            .iter()
-            .enumerate()
-            .map(|(i, s)| {
-                let r = scene::rearrange_scene(s, scene::scene_seed(seed, i as u64), &params);
-                bar.inc(1);
-                r
-            })
-            .collect::<Result<_, _>>()?;
+pub fn rearrange_scenes(py: Python<'_>, src: PathBuf, seed: u64, out: PathBuf) -> PyResult<Vec<PySceneSummary>> {
+    let out = run(py, move || {
+        let bar = progress(0, "rearrange");
+        let tick = |k: usize, n: usize| {
+            bar.set_length(n as u64);
+            bar.set_position(k as u64);
+        };
+        let s = rearrange_scene_dir(&src, seed, &out, &tick)?;
         bar.finish_and_clear();
-        scene::save_scene_dir(&new, &out)?;
-        Ok(serde_json::Value::Array(new.iter().map(summary).collect()).to_string())
-    })
+        Ok(s)
+    })?;
+    Ok(out.into_iter().map(PySceneSummary).collect())
 }
 
-/// Reads a scene file and returns its JSON summary (validating the file and its meshes).
-///
-/// Args:
-///     path: a scene `.json` file.
-///
-/// Returns:
-///     str: the scene summary as JSON.
+/// Reads and validates the scene file `path` (and its meshes); returns its summary.
 #[pyfunction]
-pub fn describe_scene(py: Python<'_>, path: PathBuf) -> PyResult<String> {
-    run(py, move || Ok(summary(&scene::load_scene(&path)?).to_string()))
+pub fn describe_scene(py: Python<'_>, path: PathBuf) -> PyResult<PySceneSummary> {
+    run(py, move || Ok(describe_scene_file(&path)?)).map(PySceneSummary)
 }
 
 /// Adds the functions to the module.
@@ -134,5 +129,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(generate_scenes, m)?)?;
     m.add_function(wrap_pyfunction!(rearrange_scenes, m)?)?;
     m.add_function(wrap_pyfunction!(describe_scene, m)?)?;
+    m.add_class::<PySceneSummary>()?;
+    m.add_class::<PyScene>()?;
     Ok(())
 }

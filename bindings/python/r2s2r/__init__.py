@@ -12,14 +12,29 @@ Stages, each a module mirroring a command-line verb:
 - ``r2s2r.reconstruct``: replicas of observed scenes (ConvONet + MISE and the baselines).
 
 All work happens in the Rust core (``r2s2r._r2s2r``); these modules convert arguments and
-results. Errors arrive as ``ValueError`` (a bad argument), ``FileNotFoundError`` or
+results. The core's configuration types (``ObserveParams``, ``CameraRig``, ``NoiseModel``,
+``GraspConfig``, ``LabelConfig``, ``RetrievalSource``) and ``Gripper`` are classes with the
+core's defaults; keyword arguments replace fields, and they pickle.
+Errors arrive as ``ValueError`` (a bad argument), ``FileNotFoundError`` or
 ``r2s2r.R2S2RError``, with a message naming the file, the field and the value.
 """
 
 import gymnasium as _gym
 
 from r2s2r import label, objects, reconstruct, scenes, sensing, shipped, sim
-from r2s2r._r2s2r import R2S2RError, __version__
+from r2s2r._r2s2r import (
+    LABEL_THRESHOLD,
+    TABLE_ID,
+    CameraRig,
+    GraspConfig,
+    Gripper,
+    LabelConfig,
+    NoiseModel,
+    ObserveParams,
+    R2S2RError,
+    RetrievalSource,
+    __version__,
+)
 
 # Unversioned ids, so that gym.make("R2S2RGrasp") works as written and without a warning; the
 # protocol's version is in the env's metadata and info. A second import (importlib.reload)
@@ -33,4 +48,23 @@ for _id, _kwargs in (("R2S2RGrasp", {}), ("R2S2RClutterRemoval", {"clutter": Tru
             kwargs=_kwargs,
         )
 
-__all__ = ["R2S2RError", "__version__", "label", "objects", "reconstruct", "scenes", "sensing", "shipped", "sim"]
+__all__ = [
+    "LABEL_THRESHOLD",
+    "TABLE_ID",
+    "CameraRig",
+    "GraspConfig",
+    "Gripper",
+    "LabelConfig",
+    "NoiseModel",
+    "ObserveParams",
+    "R2S2RError",
+    "RetrievalSource",
+    "__version__",
+    "label",
+    "objects",
+    "reconstruct",
+    "scenes",
+    "sensing",
+    "shipped",
+    "sim",
+]

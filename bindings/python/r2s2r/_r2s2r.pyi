@@ -18,12 +18,15 @@ __all__ = [
     "GraspConfig",
     "GraspEnvs",
     "Gripper",
+    "ImportSummary",
     "LABEL_THRESHOLD",
     "LABEL_TRIALS",
     "LabelConfig",
     "LabelPlan",
     "LabelReport",
     "MAX_DEPTH",
+    "MAX_OBJECTS",
+    "MIN_OBJECTS",
     "NOISE_MODELS",
     "NoiseModel",
     "ObserveParams",
@@ -33,6 +36,8 @@ __all__ = [
     "RECONSTRUCT_METHODS",
     "ReconstructReport",
     "RetrievalSource",
+    "Scene",
+    "SceneSummary",
     "TABLE_ID",
     "__version__",
     "bench_can_grasp",
@@ -82,6 +87,8 @@ REASON_NAMES: list[str]
 RECONSTRUCT_METHODS: list[str]
 NOISE_MODELS: list[str]
 CAMERA_RIGS: list[str]
+MIN_OBJECTS: int
+MAX_OBJECTS: int
 
 class _Value:
     """Common methods of the core's value classes (not a runtime class)."""
@@ -242,27 +249,72 @@ class LabelPlan:
     def accept(self, index: int, codes: bytes | Sequence[int]) -> None: ...
     def finish(self) -> LabelReport: ...
 
+@final
+class ImportSummary(_Value):
+    file: str
+    id: str
+    category: str
+    triangles_in: int
+    triangles: int
+    extent_m: list[float]
+    volume_m3: float
+    mass_kg: float
+    hulls: int
+    cached_decomposition: bool
+    repair: str
+    def replace(self, **fields: Any) -> ImportSummary: ...
+
+@final
+class SceneSummary(_Value):
+    id: str
+    source: dict[str, Any]
+    seed: int
+    table: dict[str, Any]
+    objects: list[dict[str, Any]]
+    def replace(self, **fields: Any) -> SceneSummary: ...
+
+@final
+class Scene:
+    """A scene loaded from its file (and its meshes), validated. Pickles as its path."""
+
+    @staticmethod
+    def load(path: _Path) -> Scene: ...
+    @property
+    def id(self) -> str: ...
+    @property
+    def path(self) -> str: ...
+    def summary(self) -> SceneSummary: ...
+    def save(self, dir: _Path) -> str: ...
+    def __len__(self) -> int: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]: ...
+
 # objects
-def generate_objects(seed: int, out: _Path) -> str: ...
-def bench_objects(repeats: int = 5, seed: int = 0) -> str: ...
+def generate_objects(seed: int, out: _Path) -> dict[str, dict[str, float]]: ...
+def bench_objects(repeats: int = 5, seed: int = 0) -> dict[str, Any]: ...
 def import_object(
     path: _Path,
     category: str,
     out: _Path,
-    scale: float = 1.0,
-    up: str = "z",
+    scale: float | None = None,
+    up: str | None = None,
     id: str | None = None,
-    density: float = 500.0,
-    friction: float = 0.8,
+    density: float | None = None,
+    friction: float | None = None,
     cache_dir: _Path | None = None,
-) -> str: ...
+) -> ImportSummary: ...
 
 # scenes
 def generate_scenes(
-    split: str, count: int, seed: int, out: _Path, object_seed: int = 0, min_objects: int = 5, max_objects: int = 10
-) -> str: ...
-def rearrange_scenes(src: _Path, seed: int, out: _Path) -> str: ...
-def describe_scene(path: _Path) -> str: ...
+    split: str,
+    count: int,
+    seed: int,
+    out: _Path,
+    object_seed: int = 0,
+    min_objects: int | None = None,
+    max_objects: int | None = None,
+) -> list[SceneSummary]: ...
+def rearrange_scenes(src: _Path, seed: int, out: _Path) -> list[SceneSummary]: ...
+def describe_scene(path: _Path) -> SceneSummary: ...
 
 # sensing
 def observe(scene: _Path, out: _Path, params: ObserveParams) -> ObserveReport: ...

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 
 from r2s2r import _r2s2r
@@ -13,7 +12,7 @@ def generate(seed: int = 0, out: str | os.PathLike = "objects.json") -> dict:
 
     Returns counts per category and split, and the mean mass per category (kg).
     """
-    return json.loads(_r2s2r.generate_objects(int(seed), os.fspath(out)))
+    return _r2s2r.generate_objects(int(seed), os.fspath(out))
 
 
 def default_cache_dir() -> str:
@@ -27,22 +26,24 @@ def import_mesh(
     category: str,
     out: str | os.PathLike,
     *,
-    scale: float = 1.0,
-    up: str = "z",
+    scale: float | None = None,
+    up: str | None = None,
     id: str | None = None,
-    density: float = 500.0,
-    friction: float = 0.8,
+    density: float | None = None,
+    friction: float | None = None,
     cache_dir: str | os.PathLike | None = "default",
 ) -> dict:
     """Import a real mesh (OBJ, STL or PLY) as an object of ``category``.
 
     ``scale`` converts the file's units to metres (0.01 for centimetres); ``up`` is the file's
-    up axis ("y" or "z"). The mesh is repaired (welded, slivers and debris removed, small holes
+    up axis ("y" or "z"); left out, they and ``density`` (kg/m³) and ``friction`` take the core's
+    defaults (metres, z up, 500, 0.8). The mesh is repaired (welded, slivers and debris removed, small holes
     filled, orientation fixed), recentred on the table frame and convex-decomposed; a mesh that
     cannot be made watertight is refused with the reason. Returns the import report.
     """
     cache = default_cache_dir() if cache_dir == "default" else (os.fspath(cache_dir) if cache_dir else None)
-    text = _r2s2r.import_object(
-        os.fspath(path), category, os.fspath(out), float(scale), up, id, float(density), float(friction), cache
+    f = lambda v: None if v is None else float(v)  # noqa: E731
+    summary = _r2s2r.import_object(
+        os.fspath(path), category, os.fspath(out), f(scale), up, id, f(density), f(friction), cache
     )
-    return json.loads(text)
+    return summary.to_dict()

@@ -6,10 +6,10 @@ files. Replicas use the same format.
 
 from __future__ import annotations
 
-import json
 import os
 
 from r2s2r import _r2s2r
+from r2s2r._r2s2r import Scene
 
 
 def generate(
@@ -19,24 +19,29 @@ def generate(
     out: str | os.PathLike = "scenes_out",
     *,
     object_seed: int = 0,
-    min_objects: int = 5,
-    max_objects: int = 10,
+    min_objects: int | None = None,
+    max_objects: int | None = None,
 ) -> list[dict]:
     """Sample ``count`` scenes from the objects of ``split`` ("train" or "test") into ``out``.
 
     The directory appears whole or not at all. Returns one summary dict per scene.
     """
-    text = _r2s2r.generate_scenes(
-        split, int(count), int(seed), os.fspath(out), int(object_seed), int(min_objects), int(max_objects)
+    summaries = _r2s2r.generate_scenes(
+        split, int(count), int(seed), os.fspath(out), int(object_seed), min_objects, max_objects
     )
-    return json.loads(text)
+    return [s.to_dict() for s in summaries]
 
 
 def rearrange(src: str | os.PathLike, seed: int, out: str | os.PathLike) -> list[dict]:
     """Keep each scene's objects and sample new poses (the paper's rearranged setting)."""
-    return json.loads(_r2s2r.rearrange_scenes(os.fspath(src), int(seed), os.fspath(out)))
+    return [s.to_dict() for s in _r2s2r.rearrange_scenes(os.fspath(src), int(seed), os.fspath(out))]
 
 
 def describe(path: str | os.PathLike) -> dict:
     """Load and validate a scene file; return its summary (objects, categories, poses)."""
-    return json.loads(_r2s2r.describe_scene(os.fspath(path)))
+    return _r2s2r.describe_scene(os.fspath(path)).to_dict()
+
+
+def load(path: str | os.PathLike) -> Scene:
+    """The :class:`Scene` of a scene file, loaded and validated (meshes included)."""
+    return Scene.load(os.fspath(path))

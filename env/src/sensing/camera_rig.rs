@@ -107,39 +107,6 @@ impl CameraRig {
     }
 }
 
-#[cfg(test)]
-mod test {
-    use super::*;
-
-    #[test]
-    fn every_rig_camera_sees_the_table_centre() {
-        let rigs = [
-            CameraRig::default(),
-            CameraRig::Hemisphere { count: 7, radius: 0.7, min_elevation: 0.3, max_elevation: 1.5 },
-            CameraRig::SideView,
-        ];
-        for rig in rigs {
-            let cams = rig.cameras(Intrinsics::default()).unwrap();
-            for (i, c) in cams.iter().enumerate() {
-                let (u, v, z) = c.project(&Point3::origin()).unwrap();
-                assert!(
-                    z > 0.1 && (0.0..640.0).contains(&u) && (0.0..480.0).contains(&v),
-                    "{rig:?} cam {i}: {u} {v} {z}"
-                );
-                assert!(c.position().z > 0.0, "{rig:?} cam {i} below the table");
-            }
-        }
-    }
-
-    #[test]
-    fn bad_rig_parameters_are_named() {
-        let e = CameraRig::Ring { count: 0, radius: 0.6, height: 0.5 }.cameras(Intrinsics::default()).unwrap_err();
-        assert!(e.to_string().contains("rig.count = 0"), "{e}");
-        let e = CameraRig::Ring { count: 2, radius: -1.0, height: 0.5 }.cameras(Intrinsics::default()).unwrap_err();
-        assert!(e.to_string().contains("rig.radius = -1"), "{e}");
-    }
-}
-
 /// Elevation band of a hemisphere rig named by [`CameraRig::from_settings`], degrees above the
 /// table plane.
 const HEMISPHERE_ELEVATIONS_DEG: (Real, Real) = (30.0, 75.0);
@@ -177,5 +144,38 @@ impl std::str::FromStr for CameraRig {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let (count, radius, height) = DEFAULT_RING;
         CameraRig::from_settings(s, count, radius, height)
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn every_rig_camera_sees_the_table_centre() {
+        let rigs = [
+            CameraRig::default(),
+            CameraRig::Hemisphere { count: 7, radius: 0.7, min_elevation: 0.3, max_elevation: 1.5 },
+            CameraRig::SideView,
+        ];
+        for rig in rigs {
+            let cams = rig.cameras(Intrinsics::default()).unwrap();
+            for (i, c) in cams.iter().enumerate() {
+                let (u, v, z) = c.project(&Point3::origin()).unwrap();
+                assert!(
+                    z > 0.1 && (0.0..640.0).contains(&u) && (0.0..480.0).contains(&v),
+                    "{rig:?} cam {i}: {u} {v} {z}"
+                );
+                assert!(c.position().z > 0.0, "{rig:?} cam {i} below the table");
+            }
+        }
+    }
+
+    #[test]
+    fn bad_rig_parameters_are_named() {
+        let e = CameraRig::Ring { count: 0, radius: 0.6, height: 0.5 }.cameras(Intrinsics::default()).unwrap_err();
+        assert!(e.to_string().contains("rig.count = 0"), "{e}");
+        let e = CameraRig::Ring { count: 2, radius: -1.0, height: 0.5 }.cameras(Intrinsics::default()).unwrap_err();
+        assert!(e.to_string().contains("rig.radius = -1"), "{e}");
     }
 }

@@ -98,25 +98,6 @@ pub fn view_seed(seed: u64, view: usize) -> u64 {
     )
 }
 
-#[cfg(test)]
-mod test {
-    use super::*;
-
-    #[test]
-    fn samplers_have_the_right_moments() {
-        let mut rng = stream_rng(7, Stream::GammaImage, 0);
-        let n = 200_000;
-        let xs: Vec<f64> = (0..n).map(|_| standard_normal(&mut rng)).collect();
-        let mean = xs.iter().sum::<f64>() / n as f64;
-        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
-        assert!(mean.abs() < 0.01 && (var - 1.0).abs() < 0.01, "normal mean {mean} var {var}");
-        let gs: Vec<f64> = (0..50_000).map(|_| gamma(&mut rng, 1000.0, 0.001)).collect();
-        let m = gs.iter().sum::<f64>() / gs.len() as f64;
-        let sd = (gs.iter().map(|g| (g - m).powi(2)).sum::<f64>() / gs.len() as f64).sqrt();
-        assert!((m - 1.0).abs() < 1e-3 && (sd - 0.0316).abs() < 1e-3, "gamma mean {m} sd {sd}");
-    }
-}
-
 impl NoiseModel {
     /// The names [`std::str::FromStr`] accepts.
     pub const NAMES: [&'static str; 3] = ["none", "kinect", "gamma"];
@@ -133,5 +114,24 @@ impl std::str::FromStr for NoiseModel {
             "gamma" => Ok(NoiseModel::Gamma(GammaParams::default())),
             other => Err(SensingError::parameter("noise", format!("{other:?}"), "expected none, kinect or gamma")),
         }
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn samplers_have_the_right_moments() {
+        let mut rng = stream_rng(7, Stream::GammaImage, 0);
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|_| standard_normal(&mut rng)).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+        assert!(mean.abs() < 0.01 && (var - 1.0).abs() < 0.01, "normal mean {mean} var {var}");
+        let gs: Vec<f64> = (0..50_000).map(|_| gamma(&mut rng, 1000.0, 0.001)).collect();
+        let m = gs.iter().sum::<f64>() / gs.len() as f64;
+        let sd = (gs.iter().map(|g| (g - m).powi(2)).sum::<f64>() / gs.len() as f64).sqrt();
+        assert!((m - 1.0).abs() < 1e-3 && (sd - 0.0316).abs() < 1e-3, "gamma mean {m} sd {sd}");
     }
 }

@@ -111,5 +111,5 @@ def run(args) -> int:
     if args.what == "reconstruct":
         print(json.dumps(bench_reconstruct(args), indent=2))
         return 0
-    print(json.dumps(json.loads(_r2s2r.bench_objects(args.repeats, args.seed)), indent=2))
+    print(json.dumps(_r2s2r.bench_objects(args.repeats, args.seed), indent=2))
     return 0

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 
 def add_parser(sub) -> None:
+    from r2s2r._r2s2r import MAX_OBJECTS, MIN_OBJECTS
+
     p = sub.add_parser(
         "scenes",
         help="tabletop scenes: generate, rearrange, show, info",
@@ -17,8 +19,12 @@ def add_parser(sub) -> None:
     g.add_argument("--count", type=int, default=None, help="number of scenes (default: 80 train, 30 test)")
     g.add_argument("--seed", type=int, default=0, help="scene seed (default 0)")
     g.add_argument("--object-seed", type=int, default=0, help="seed of the object set (default 0)")
-    g.add_argument("--min-objects", type=int, default=5, help="fewest objects per scene (default 5)")
-    g.add_argument("--max-objects", type=int, default=10, help="most objects per scene (default 10)")
+    g.add_argument(
+        "--min-objects", type=int, default=MIN_OBJECTS, help=f"fewest objects per scene (default {MIN_OBJECTS})"
+    )
+    g.add_argument(
+        "--max-objects", type=int, default=MAX_OBJECTS, help=f"most objects per scene (default {MAX_OBJECTS})"
+    )
     g.add_argument("--out", required=True, help="output directory (written atomically)")
     g.set_defaults(run=run_generate)
 
