@@ -19,12 +19,13 @@ from r2s2r import _r2s2r
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_stubs_match_the_extension():
+def test_stubs_match_the_extension(tmp_path):
     p = subprocess.run(
         [sys.executable, "-m", "mypy.stubtest", "r2s2r._r2s2r"],
         capture_output=True,
         text=True,
-        cwd=os.path.dirname(os.path.dirname(r2s2r.__file__)),
+        cwd=tmp_path,
+        env={**os.environ, "MYPY_CACHE_DIR": str(tmp_path / "mypy_cache")},
     )
     assert p.returncode == 0, p.stdout[-4000:] + p.stderr[-2000:]
     assert (Path(r2s2r.__file__).parent / "py.typed").exists()

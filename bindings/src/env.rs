@@ -12,12 +12,12 @@ use r2s2r_env::env::{
     EnvParams, EpisodeLog, GraspEnv, ObsMode, ObsParams, PROTOCOL_VERSION, ResetOptions, SceneSet, StepResult,
     Workspace, replay_many, reset_many, step_many,
 };
-use r2s2r_env::gripper::GripperModel;
 use r2s2r_env::sensing::{CameraRig, NoiseModel};
 use r2s2r_env::sim::{Grasp, GraspConfig};
 
 use crate::detach::run;
 use crate::error::Error;
+use crate::sim::{PyGraspConfig, PyGripper};
 
 /// A batch of grasp envs over one scene set, sharing scenes, gripper and caches.
 #[pyclass(module = "r2s2r._r2s2r", name = "GraspEnvs")]
@@ -218,7 +218,7 @@ impl PyGraspEnvs {
     ///
     /// Args:
     ///     scenes: a scene directory; split: its split ("train", "test" or "all").
-    ///     urdf, manifest, package_root: the gripper.
+    ///     gripper: the gripper.
     ///     num_envs: batch size (1 for the single env).
     ///     replica: a directory of replicas of the scenes (grasps run in them), or None.
     ///     variant: "original" or "rearranged"; target: "any", "random" or "nearest_centre".
@@ -232,11 +232,11 @@ impl PyGraspEnvs {
     ///     clutter: run the clutter-removal protocol; max_attempts (0 = twice the objects),
     ///         max_failures: its limits.
     ///     workspace: [xmin, ymin, zmin, xmax, ymax, zmax] m, or None for the default.
-    ///     grasp_config: GraspConfig fields as JSON.
+    ///     grasp_config: the grasp trial (its planner noise scale replaced by `planner_noise`).
     ///
     /// Every argument is required: the defaults are `env_defaults()`, applied by the caller.
     #[new]
-    #[pyo3(signature = (scenes, split, urdf, manifest, package_root, *, num_envs, replica, variant, target,
+    #[pyo3(signature = (scenes, split, gripper, *, num_envs, replica, variant, target,
         obs_mode, rig, cameras, camera_radius, camera_height, image_width, image_height, noise, noise_level,
         planner_noise, points, tsdf_resolution, clutter, max_attempts, max_failures, workspace, grasp_config))]
     #[allow(clippy::too_many_arguments)]
@@ -244,9 +244,7 @@ impl PyGraspEnvs {
         py: Python<'_>,
         scenes: PathBuf,
         split: String,
-        urdf: PathBuf,
-        manifest: PathBuf,
-        package_root: Option<PathBuf>,
+        gripper: PyRef<'_, PyGripper>,
         num_envs: usize,
         replica: Option<PathBuf>,
         variant: &str,
@@ -267,10 +265,9 @@ impl PyGraspEnvs {
         max_attempts: usize,
         max_failures: u32,
         workspace: Option<Vec<f64>>,
-        grasp_config: &str,
+        grasp_config: PyRef<'_, PyGraspConfig>,
     ) -> PyResult<Self> {
-        let mut grasp: GraspConfig =
-            serde_json::from_str(grasp_config).map_err(|e| Error::Argument(format!("grasp_config: {e}")))?;
+        let mut grasp: GraspConfig = grasp_config.0.clone();
         grasp.planner.noise_scale = planner_noise;
         let workspace = match workspace.as_deref() {
             None => Workspace::default(),
@@ -297,10 +294,10 @@ impl PyGraspEnvs {
             clutter: clutter.then_some(ClutterParams { max_consecutive_failures: max_failures, max_attempts }),
             ..EnvParams::default()
         };
+        let model = (*gripper.model).clone();
         let envs = run(py, move || {
             let set = SceneSet::load(&scenes, &split, replica.as_deref())?;
-            let gripper = GripperModel::load(&urdf, &manifest, package_root.as_deref())?;
-            Ok(GraspEnv::batch(set, gripper, params, num_envs)?)
+            Ok(GraspEnv::batch(set, model, params, num_envs)?)
         })?;
         Ok(PyGraspEnvs { envs })
     }

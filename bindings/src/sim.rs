@@ -85,76 +85,78 @@ impl PyGripper {
         format!("Gripper({:?}, {:?}, {:?})", self.urdf, self.manifest, self.package_root)
     }
 
+    /// Runs one grasp trial of this gripper on a saved scene: the grasp frame `pose` (16 floats, a row-major 4x4
+    /// matrix, metres; z approach, x closing), opening `width` (m), the index of the `target`
+    /// object, the planner noise `seed` and the trial's `config`. Returns the outcome as a dict
+    /// (`is_success`, `failure_reason`, the trial's measurements).
+    #[pyo3(signature = (scene_path, pose, width, target, seed, config=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn simulate_grasp(
+        &self,
+        py: Python<'_>,
+        scene_path: PathBuf,
+        pose: Vec<f64>,
+        width: f64,
+        target: usize,
+        seed: u64,
+        config: Option<PyRef<'_, PyGraspConfig>>,
+    ) -> PyResult<Py<PyAny>> {
+        let config = config.map(|c| c.0.clone()).unwrap_or_default();
+        let model = self.model.clone();
+        let out = run(py, move || {
+            let grasp = Grasp::from_row_major(&pose, width)?;
+            let scene = load_scene(&scene_path)?;
+            let out = run_trial(&scene, &model, &grasp, target, seed, &config)?;
+            serde_json::to_value(&out).map_err(|e| Error::Argument(format!("outcome: {e}")))
+        })?;
+        py_of(py, &out)
+    }
+
+    /// For each grasp, whether this gripper, pre-shaped, passes through at least `min_points` observed
+    /// points at the grasp pose or on its approach: the collision filter of a planner that sees only
+    /// the depth cloud. `poses`: G grasp frames, each 16 floats (row-major 4x4); `widths`: G
+    /// openings, m; `points`: (N, 3) float64 observed cloud, world frame, m; `config`: the trial's
+    /// `width_margin` and `pregrasp_distance`.
+    #[pyo3(signature = (poses, widths, points, min_points=3, config=None))]
+    fn cloud_collisions(
+        &self,
+        py: Python<'_>,
+        poses: Vec<Vec<f64>>,
+        widths: Vec<f64>,
+        points: PyReadonlyArray2<f64>,
+        min_points: usize,
+        config: Option<PyRef<'_, PyGraspConfig>>,
+    ) -> PyResult<Vec<bool>> {
+        let config = config.map(|c| c.0.clone()).unwrap_or_default();
+        if poses.len() != widths.len() {
+            return Err(
+                Error::Argument(format!("poses, widths: {} poses for {} widths", poses.len(), widths.len())).into()
+            );
+        }
+        let a = points.as_array();
+        if a.ncols() != 3 {
+            return Err(Error::Argument(format!("points: shape {:?}, expected (N, 3)", a.shape())).into());
+        }
+        let cloud: Vec<Point3> = a.rows().into_iter().map(|r| Point3::new(r[0], r[1], r[2])).collect();
+        let model = self.model.clone();
+        run(py, move || {
+            let grasps = poses
+                .iter()
+                .zip(&widths)
+                .enumerate()
+                .map(|(i, (p, &w))| {
+                    Grasp::from_row_major(p, w).map_err(|e| Error::Argument(format!("poses[{i}]: {e}")))
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            config.validate()?;
+            Ok(run_cloud_collisions(&model, &config, &grasps, &cloud, min_points))
+        })
+    }
+
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, GripperFiles)> {
         let g = slf.get();
         Ok((slf.get_type().into_any(), (g.urdf.clone(), g.manifest.clone(), g.package_root.clone())))
     }
-}
-
-/// Runs one grasp trial on a saved scene: the grasp frame `pose` (16 floats, a row-major 4x4
-/// matrix, metres; z approach, x closing), opening `width` (m), the index of the `target`
-/// object, the planner noise `seed` and the trial's `config`. Returns the outcome as a dict
-/// (`is_success`, `failure_reason`, the trial's measurements).
-#[pyfunction]
-#[pyo3(signature = (scene_path, gripper, pose, width, target, seed, config=None))]
-#[allow(clippy::too_many_arguments)]
-fn simulate_grasp(
-    py: Python<'_>,
-    scene_path: PathBuf,
-    gripper: PyRef<'_, PyGripper>,
-    pose: Vec<f64>,
-    width: f64,
-    target: usize,
-    seed: u64,
-    config: Option<PyRef<'_, PyGraspConfig>>,
-) -> PyResult<Py<PyAny>> {
-    let config = config.map(|c| c.0.clone()).unwrap_or_default();
-    let model = gripper.model.clone();
-    let out = run(py, move || {
-        let grasp = Grasp::from_row_major(&pose, width)?;
-        let scene = load_scene(&scene_path)?;
-        let out = run_trial(&scene, &model, &grasp, target, seed, &config)?;
-        serde_json::to_value(&out).map_err(|e| Error::Argument(format!("outcome: {e}")))
-    })?;
-    py_of(py, &out)
-}
-
-/// For each grasp, whether the pre-shaped gripper passes through at least `min_points` observed
-/// points at the grasp pose or on its approach: the collision filter of a planner that sees only
-/// the depth cloud. `poses`: G grasp frames, each 16 floats (row-major 4x4); `widths`: G
-/// openings, m; `points`: (N, 3) float64 observed cloud, world frame, m; `config`: the trial's
-/// `width_margin` and `pregrasp_distance`.
-#[pyfunction]
-#[pyo3(signature = (gripper, poses, widths, points, min_points=3, config=None))]
-fn cloud_collisions(
-    py: Python<'_>,
-    gripper: PyRef<'_, PyGripper>,
-    poses: Vec<Vec<f64>>,
-    widths: Vec<f64>,
-    points: PyReadonlyArray2<f64>,
-    min_points: usize,
-    config: Option<PyRef<'_, PyGraspConfig>>,
-) -> PyResult<Vec<bool>> {
-    let config = config.map(|c| c.0.clone()).unwrap_or_default();
-    if poses.len() != widths.len() {
-        return Err(Error::Argument(format!("poses, widths: {} poses for {} widths", poses.len(), widths.len())).into());
-    }
-    let a = points.as_array();
-    if a.ncols() != 3 {
-        return Err(Error::Argument(format!("points: shape {:?}, expected (N, 3)", a.shape())).into());
-    }
-    let cloud: Vec<Point3> = a.rows().into_iter().map(|r| Point3::new(r[0], r[1], r[2])).collect();
-    let model = gripper.model.clone();
-    run(py, move || {
-        let grasps = poses
-            .iter()
-            .zip(&widths)
-            .enumerate()
-            .map(|(i, (p, &w))| Grasp::from_row_major(p, w).map_err(|e| Error::Argument(format!("poses[{i}]: {e}"))))
-            .collect::<Result<Vec<_>, _>>()?;
-        config.validate()?;
-        Ok(run_cloud_collisions(&model, &config, &grasps, &cloud, min_points))
-    })
 }
 
 /// Runs the peers' standard can-grasp trial and returns its JSON lines.
@@ -176,9 +178,7 @@ fn bench_can_grasp(py: Python<'_>, variant: &str, trials: usize, warmup: usize, 
 
 /// Adds the functions to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(simulate_grasp, m)?)?;
     m.add_function(wrap_pyfunction!(bench_can_grasp, m)?)?;
-    m.add_function(wrap_pyfunction!(cloud_collisions, m)?)?;
     m.add_class::<PyGraspConfig>()?;
     m.add_class::<PyGripper>()?;
     Ok(())

@@ -43,7 +43,6 @@ __all__ = [
     "bench_can_grasp",
     "bench_objects",
     "bench_sensing",
-    "cloud_collisions",
     "describe_scene",
     "env_defaults",
     "estimate_normals",
@@ -67,7 +66,6 @@ __all__ = [
     "show_grasps",
     "show_replica",
     "show_scene",
-    "simulate_grasp",
     "statistical_outliers",
     "training_samples",
     "tsdf_fuse",
@@ -237,6 +235,23 @@ class Gripper:
     @property
     def package_root(self) -> str | None: ...
     def __reduce__(self) -> tuple[Any, tuple[str, str, str | None]]: ...
+    def simulate_grasp(
+        self,
+        scene_path: _Path,
+        pose: Sequence[float],
+        width: float,
+        target: int,
+        seed: int,
+        config: GraspConfig | None = None,
+    ) -> dict[str, Any]: ...
+    def cloud_collisions(
+        self,
+        poses: Sequence[Sequence[float]],
+        widths: Sequence[float],
+        points: NDArray[np.float64],
+        min_points: int = 3,
+        config: GraspConfig | None = None,
+    ) -> list[bool]: ...
 
 @final
 class LabelPlan:
@@ -397,23 +412,6 @@ def mesh_contains(mesh: _Path, points: NDArray[np.float64]) -> NDArray[np.bool_]
 def show_replica(scene: _Path, replica: _Path, out: _Path, width: int = 360, height: int = 270) -> None: ...
 
 # sim and labels
-def simulate_grasp(
-    scene_path: _Path,
-    gripper: Gripper,
-    pose: Sequence[float],
-    width: float,
-    target: int,
-    seed: int,
-    config: GraspConfig | None = None,
-) -> dict[str, Any]: ...
-def cloud_collisions(
-    gripper: Gripper,
-    poses: Sequence[Sequence[float]],
-    widths: Sequence[float],
-    points: NDArray[np.float64],
-    min_points: int = 3,
-    config: GraspConfig | None = None,
-) -> list[bool]: ...
 def bench_can_grasp(variant: str = "both", trials: int = 20, warmup: int = 3, label: str = "default") -> list[str]: ...
 def label_scene(
     scene_path: _Path, gripper: Gripper, config: LabelConfig, seed: int, out: _Path, show_progress: bool = True
@@ -442,9 +440,7 @@ class GraspEnvs:
         cls,
         scenes: _Path,
         split: str,
-        urdf: _Path,
-        manifest: _Path,
-        package_root: _Path | None,
+        gripper: Gripper,
         *,
         num_envs: int,
         replica: _Path | None,
@@ -466,7 +462,7 @@ class GraspEnvs:
         max_attempts: int,
         max_failures: int,
         workspace: Sequence[float] | None,
-        grasp_config: str | None,
+        grasp_config: GraspConfig,
     ) -> GraspEnvs: ...
     def spec(self) -> dict[str, Any]: ...
     def reset(

@@ -69,8 +69,8 @@ def simulate_grasp(
     if m.shape != (4, 4):
         raise ValueError(f"pose: expected a 4x4 matrix, got shape {m.shape}")
     config = (config or GraspConfig()).replace(**fields)
-    return _r2s2r.simulate_grasp(
-        os.fspath(scene_path), load_gripper(gripper), m.ravel().tolist(), float(width), int(target), int(seed), config
+    return load_gripper(gripper).simulate_grasp(
+        os.fspath(scene_path), m.ravel().tolist(), float(width), int(target), int(seed), config
     )
 
 
@@ -86,8 +86,8 @@ def cloud_collisions(
     m[:, :3, :3] = _r2s2r.nearest_rotations(np.ascontiguousarray(m[:, :3, :3]))
     w = np.asarray(widths, dtype=np.float64).ravel()
     pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
-    hit = _r2s2r.cloud_collisions(
-        load_gripper(gripper), m.reshape(-1, 16).tolist(), w.tolist(), pts, int(min_points), GraspConfig(**fields)
+    hit = load_gripper(gripper).cloud_collisions(
+        m.reshape(-1, 16).tolist(), w.tolist(), pts, int(min_points), GraspConfig(**fields)
     )
     return np.asarray(hit, dtype=bool)
 

@@ -5,7 +5,6 @@ env logic lives here."""
 from __future__ import annotations
 
 import inspect
-import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -18,8 +17,8 @@ from r2s2r import _r2s2r, shipped
 
 # MAX_DEPTH: the renderer's ray length, m; TABLE_ID: the table's instance id (0 is background,
 # object index + 1 the objects). Both are the core's.
-from r2s2r._r2s2r import MAX_DEPTH, TABLE_ID  # noqa: E402
-from r2s2r.sim import gripper_files
+from r2s2r._r2s2r import MAX_DEPTH, TABLE_ID, GraspConfig  # noqa: E402
+from r2s2r.sim import load_gripper
 
 
 def scene_dir(scenes: str | os.PathLike) -> str:
@@ -57,21 +56,19 @@ def build(
     points: int,
     tsdf_resolution: int,
     workspace,
-    grasp_config: Mapping[str, Any] | None,
+    grasp_config: GraspConfig | Mapping[str, Any] | None,
     clutter: bool,
     max_attempts: int,
     max_failures: int,
 ) -> _r2s2r.GraspEnvs:
     """A batch of ``num_envs`` Rust envs; the arguments are documented on ``R2S2RGraspEnv``,
     which supplies every one (its defaults are the core's)."""
-    urdf, manifest, root = gripper_files(gripper)
     width, height = (int(v) for v in image_size)
+    config = grasp_config if isinstance(grasp_config, GraspConfig) else GraspConfig(**dict(grasp_config or {}))
     return _r2s2r.GraspEnvs(
         scene_dir(scenes),
         str(split),
-        urdf,
-        manifest,
-        root,
+        load_gripper(gripper),
         num_envs=int(num_envs),
         replica=None if replica is None else os.fspath(replica),
         variant=variant,
@@ -92,7 +89,7 @@ def build(
         max_attempts=int(max_attempts),
         max_failures=int(max_failures),
         workspace=None if workspace is None else [float(v) for v in np.ravel(workspace)],
-        grasp_config=json.dumps(dict(grasp_config or {})),
+        grasp_config=config,
     )
 
 
