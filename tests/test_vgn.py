@@ -299,3 +299,30 @@ def test_overfit_grasps_beat_the_label_sampler_when_executed(
     oracle = float(execute_top(labels_policy(small_labels)(None)).mean())
     trained = vgn_executed(load(overfit["out"]))
     check_executed.beats_label_sampler(small_labels, trained, oracle)
+
+
+def test_centring_on_the_closing_axis_matches_the_points_between_the_fingers():
+    """The core's closing extents give what the per-grasp numpy loop gave: the TCP moves along x to
+    the middle of the points between the open fingers, by at most one voxel."""
+    from r2s2r_agents.vgn.inference import FINGER_DEPTH, FINGER_HALF_THICKNESS, centre_on_closing_axis
+
+    rng = np.random.default_rng(1)
+    rot = quaternion_to_rotation(rng.normal(size=(40, 4)))
+    poses = np.tile(np.eye(4), (40, 1, 1))
+    poses[:, :3, :3], poses[:, :3, 3] = rot, rng.uniform(-0.05, 0.05, (40, 3))
+    widths, points, voxel = rng.uniform(0.02, 0.08, 40), rng.uniform(-0.1, 0.1, (3000, 3)), 0.0075
+    expected = poses.copy()
+    for g in range(len(poses)):
+        local = (points - poses[g, :3, 3]) @ poses[g, :3, :3]
+        inside = (
+            (np.abs(local[:, 0]) <= 0.5 * widths[g] + voxel)
+            & (np.abs(local[:, 1]) <= FINGER_HALF_THICKNESS)
+            & (local[:, 2] >= -FINGER_DEPTH)
+            & (local[:, 2] <= 0.5 * voxel)
+        )
+        if inside.any():
+            x = local[inside, 0]
+            expected[g, :3, 3] += np.clip(0.5 * (x.min() + x.max()), -voxel, voxel) * poses[g, :3, 0]
+    got = centre_on_closing_axis(poses, widths, points, voxel)
+    assert np.allclose(got, expected, atol=1e-12)
+    assert not np.allclose(got, poses)  # some grasps did move

@@ -1,5 +1,5 @@
 //! Geometry for the Python side, so that it never loops over points: nearest neighbours,
-//! quaternions and rotations, and atomic file writes.
+//! quaternions and rotations, the points between a grasp's fingers, and atomic file writes.
 
 use std::path::PathBuf;
 
@@ -8,6 +8,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyReado
 use pyo3::prelude::*;
 use r2s2r_env::math::{Point3, nearest_rotation, quaternion_xyzw, rotation_of_xyzw};
 use r2s2r_env::sensing::NeighborGrid;
+use r2s2r_env::sim::{FingerGap, Grasp, closing_extents as closing_extents_of};
 use rayon::prelude::*;
 
 use crate::detach::run;
@@ -108,6 +109,46 @@ pub fn nearest_rotations<'py>(
     Ok(out.into_pyarray(py))
 }
 
+/// For each grasp (`poses` (G, 4, 4) frames, x closing, z approach) the smallest and largest
+/// closing-axis coordinate (G, 2) of the `points` (N, 3) in the box between its fingers:
+/// |x| ≤ `half_widths` (G,), |y| ≤ `half_thickness`, −`depth` ≤ z ≤ `front`; NaN where the box
+/// holds no point.
+#[pyfunction]
+pub fn closing_extents<'py>(
+    py: Python<'py>,
+    poses: PyReadonlyArray3<'py, f64>,
+    half_widths: Vec<f64>,
+    points: PyReadonlyArray2<'py, f64>,
+    half_thickness: f64,
+    depth: f64,
+    front: f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let a = poses.as_array();
+    if a.shape()[1..] != [4, 4] || a.shape()[0] != half_widths.len() {
+        return Err(Error::Argument(format!(
+            "poses, half_widths: shapes {:?} and ({},), expected (G, 4, 4) and (G,)",
+            a.shape(),
+            half_widths.len()
+        ))
+        .into());
+    }
+    let frames = a
+        .outer_iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let v: Vec<f64> = m.iter().copied().collect();
+            Grasp::from_row_major(&v, 0.0).map(|g| g.pose).map_err(|e| Error::Argument(format!("poses[{i}]: {e}")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let gaps: Vec<FingerGap> =
+        half_widths.iter().map(|&half_width| FingerGap { half_width, half_thickness, depth, front }).collect();
+    let cloud = points_of("points", &points)?;
+    let ext = run(py, move || Ok(closing_extents_of(&frames, &gaps, &cloud)))?;
+    let flat: Vec<f64> = ext.iter().flat_map(|e| e.unwrap_or([f64::NAN, f64::NAN])).collect();
+    let out = Array2::from_shape_vec((ext.len(), 2), flat).map_err(|e| Error::Argument(e.to_string()))?;
+    Ok(out.into_pyarray(py))
+}
+
 /// Writes `data` to `path` through a temporary sibling file with a unique name and a rename,
 /// so that a reader never sees half a file and a failed write leaves the old file in place.
 #[pyfunction]
@@ -124,6 +165,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rotations_to_quaternions, m)?)?;
     m.add_function(wrap_pyfunction!(quaternions_to_rotations, m)?)?;
     m.add_function(wrap_pyfunction!(nearest_rotations, m)?)?;
+    m.add_function(wrap_pyfunction!(closing_extents, m)?)?;
     m.add_function(wrap_pyfunction!(write_atomic, m)?)?;
     Ok(())
 }

@@ -97,21 +97,18 @@ def centre_on_closing_axis(poses: np.ndarray, widths: np.ndarray, points: np.nda
     points between the open fingers say where the grasped part is; the rotation is unchanged.
     """
     out = poses.copy()
-    for g in range(len(poses)):
-        rot, tcp = poses[g, :3, :3], poses[g, :3, 3]
-        local = (points - tcp) @ rot  # point coordinates in the grasp frame
-        half = 0.5 * widths[g] + voxel_size
-        inside = (
-            (np.abs(local[:, 0]) <= half)
-            & (np.abs(local[:, 1]) <= FINGER_HALF_THICKNESS)
-            & (local[:, 2] >= -FINGER_DEPTH)
-            & (local[:, 2] <= 0.5 * voxel_size)
-        )
-        if not inside.any():
-            continue
-        x = local[inside, 0]
-        shift = np.clip(0.5 * (x.min() + x.max()), -voxel_size, voxel_size)
-        out[g, :3, 3] = tcp + shift * rot[:, 0]
+    if not len(out):
+        return out
+    # The core takes exact frames; a network's float32 rotation is orthonormal to about 1e-7.
+    frames = np.array(poses, dtype=np.float64)
+    frames[:, :3, :3] = _r2s2r.nearest_rotations(np.ascontiguousarray(frames[:, :3, :3]))
+    half = 0.5 * np.asarray(widths, dtype=np.float64) + voxel_size
+    ext = _r2s2r.closing_extents(
+        frames, half.tolist(), np.ascontiguousarray(points, dtype=np.float64),
+        FINGER_HALF_THICKNESS, FINGER_DEPTH, 0.5 * voxel_size,
+    )  # fmt: skip
+    shift = np.nan_to_num(np.clip(0.5 * (ext[:, 0] + ext[:, 1]), -voxel_size, voxel_size))
+    out[:, :3, 3] += shift[:, None] * out[:, :3, 0]
     return out
 
 

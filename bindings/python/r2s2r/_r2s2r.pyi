@@ -43,6 +43,7 @@ __all__ = [
     "bench_can_grasp",
     "bench_objects",
     "bench_sensing",
+    "closing_extents",
     "describe_scene",
     "env_defaults",
     "estimate_normals",
@@ -427,6 +428,14 @@ def nearest_points(
 def rotations_to_quaternions(rotations: NDArray[np.float64]) -> NDArray[np.float64]: ...
 def quaternions_to_rotations(quaternions: NDArray[np.float64]) -> NDArray[np.float64]: ...
 def nearest_rotations(matrices: NDArray[np.float64]) -> NDArray[np.float64]: ...
+def closing_extents(
+    poses: NDArray[np.float64],
+    half_widths: Sequence[float],
+    points: NDArray[np.float64],
+    half_thickness: float,
+    depth: float,
+    front: float,
+) -> NDArray[np.float64]: ...
 def write_atomic(path: _Path, data: bytes) -> None: ...
 
 # env

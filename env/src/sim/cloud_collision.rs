@@ -8,7 +8,46 @@ use rayon::prelude::*;
 use super::grasp_trial::{back, gripper_shape, pre_shape};
 use super::{Grasp, GraspConfig};
 use crate::gripper::GripperModel;
-use crate::math::{Point3, Real};
+use crate::math::{Isometry3, Point3, Real};
+
+/// The box between the open fingers of a grasp, in the grasp frame (x closing, z approach).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FingerGap {
+    /// Half the closing extent of the box, m (half the opening, plus any margin).
+    pub half_width: Real,
+    /// Half the box's extent across the closing axis (the finger's half thickness), m.
+    pub half_thickness: Real,
+    /// How far behind the TCP the box reaches (the finger depth), m.
+    pub depth: Real,
+    /// How far in front of the TCP it reaches, m.
+    pub front: Real,
+}
+
+/// For each grasp frame (`poses`, with its own [`FingerGap`]), the smallest and largest
+/// closing-axis coordinate of the points of `cloud` between its fingers, or `None` where none
+/// is: where the grasped part sits along the closing axis. Parallel over grasps.
+pub fn closing_extents(poses: &[Isometry3], gaps: &[FingerGap], cloud: &[Point3]) -> Vec<Option<[Real; 2]>> {
+    poses
+        .par_iter()
+        .zip(gaps)
+        .map(|(pose, gap)| {
+            let inv = pose.inverse();
+            cloud
+                .iter()
+                .map(|p| inv * p)
+                .filter(|l| {
+                    l.x.abs() <= gap.half_width
+                        && l.y.abs() <= gap.half_thickness
+                        && l.z >= -gap.depth
+                        && l.z <= gap.front
+                })
+                .fold(None, |acc: Option<[Real; 2]>, l| match acc {
+                    None => Some([l.x, l.x]),
+                    Some([lo, hi]) => Some([lo.min(l.x), hi.max(l.x)]),
+                })
+        })
+        .collect()
+}
 
 /// Approach poses are checked this far apart, m.
 const APPROACH_STEP: Real = 0.01;
