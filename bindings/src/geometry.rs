@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use nalgebra::Matrix3;
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
@@ -49,19 +50,31 @@ pub fn nearest_points<'py>(
     Ok((Array1::from_vec(index).into_pyarray(py), Array1::from_vec(dist).into_pyarray(py)))
 }
 
+/// The 3 × 3 matrices of a (G, 3, 3) array named `name`.
+fn matrices_of(name: &str, a: &PyReadonlyArray3<'_, f64>) -> Result<Vec<Matrix3<f64>>, Error> {
+    let a = a.as_array();
+    if a.shape()[1..] != [3, 3] {
+        return Err(Error::Argument(format!("{name}: shape {:?}, expected (G, 3, 3)", a.shape())));
+    }
+    Ok(a.outer_iter().map(|m| Matrix3::from_fn(|i, j| m[[i, j]])).collect())
+}
+
+/// A (G, 3, 3) array of matrices.
+fn matrix_array<'py>(py: Python<'py>, ms: &[Matrix3<f64>]) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    let flat: Vec<f64> = ms.iter().flat_map(|m| m.transpose().as_slice().to_vec()).collect();
+    let out = Array3::from_shape_vec((ms.len(), 3, 3), flat).map_err(|e| Error::Argument(e.to_string()))?;
+    Ok(out.into_pyarray(py))
+}
+
 /// Unit quaternions xyzw (G, 4) of rotation matrices (G, 3, 3), with w ≥ 0.
 #[pyfunction]
 pub fn rotations_to_quaternions<'py>(
     py: Python<'py>,
     rotations: PyReadonlyArray3<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let a = rotations.as_array();
-    if a.shape()[1..] != [3, 3] {
-        return Err(Error::Argument(format!("rotations: shape {:?}, expected (G, 3, 3)", a.shape())).into());
-    }
-    let q: Vec<f64> =
-        a.outer_iter().flat_map(|m| quaternion_xyzw(&nalgebra::Matrix3::from_fn(|i, j| m[[i, j]]))).collect();
-    let out = Array2::from_shape_vec((a.shape()[0], 4), q).map_err(|e| Error::Argument(e.to_string()))?;
+    let ms = matrices_of("rotations", &rotations)?;
+    let q: Vec<f64> = ms.iter().flat_map(quaternion_xyzw).collect();
+    let out = Array2::from_shape_vec((ms.len(), 4), q).map_err(|e| Error::Argument(e.to_string()))?;
     Ok(out.into_pyarray(py))
 }
 
@@ -75,16 +88,8 @@ pub fn quaternions_to_rotations<'py>(
     if a.ncols() != 4 {
         return Err(Error::Argument(format!("quaternions: shape {:?}, expected (G, 4)", a.shape())).into());
     }
-    let r: Vec<f64> = a
-        .rows()
-        .into_iter()
-        .flat_map(|q| {
-            let m = rotation_of_xyzw([q[0], q[1], q[2], q[3]]);
-            (0..9).map(move |k| m[(k / 3, k % 3)])
-        })
-        .collect();
-    let out = Array3::from_shape_vec((a.nrows(), 3, 3), r).map_err(|e| Error::Argument(e.to_string()))?;
-    Ok(out.into_pyarray(py))
+    let ms: Vec<Matrix3<f64>> = a.rows().into_iter().map(|q| rotation_of_xyzw([q[0], q[1], q[2], q[3]])).collect();
+    matrix_array(py, &ms)
 }
 
 /// The nearest rotations (G, 3, 3) of matrices (G, 3, 3): a network's float32 frames made
@@ -94,19 +99,8 @@ pub fn nearest_rotations<'py>(
     py: Python<'py>,
     matrices: PyReadonlyArray3<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray3<f64>>> {
-    let a = matrices.as_array();
-    if a.shape()[1..] != [3, 3] {
-        return Err(Error::Argument(format!("matrices: shape {:?}, expected (G, 3, 3)", a.shape())).into());
-    }
-    let r: Vec<f64> = a
-        .outer_iter()
-        .flat_map(|m| {
-            let n = nearest_rotation(&nalgebra::Matrix3::from_fn(|i, j| m[[i, j]]));
-            (0..9).map(move |k| n[(k / 3, k % 3)])
-        })
-        .collect();
-    let out = Array3::from_shape_vec((a.shape()[0], 3, 3), r).map_err(|e| Error::Argument(e.to_string()))?;
-    Ok(out.into_pyarray(py))
+    let ms: Vec<Matrix3<f64>> = matrices_of("matrices", &matrices)?.iter().map(nearest_rotation).collect();
+    matrix_array(py, &ms)
 }
 
 /// For each grasp (`poses` (G, 4, 4) frames, x closing, z approach) the smallest and largest
