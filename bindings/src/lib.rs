@@ -36,6 +36,14 @@ fn constants(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CAMERA_RIGS", sensing::CameraRig::NAMES.to_vec())?;
     let scenes = r2s2r_env::scene::SceneParams::default();
     m.add("MIN_OBJECTS", scenes.min_objects)?;
+    let clouds = sensing::ObjectCloudParams::default();
+    m.add("OUTLIER_NEIGHBORS", clouds.nb_neighbors)?;
+    m.add("OUTLIER_STD_RATIO", clouds.std_ratio)?;
+    m.add("NORMALS_K", sensing::NORMALS_K)?;
+    m.add("PICTURE_SIZE", sensing::PICTURE_SIZE)?;
+    m.add("REPLICA_PICTURE_SIZE", sensing::REPLICA_PICTURE_SIZE)?;
+    m.add("PICTURE_FINGER_DEPTH", sensing::PICTURE_FINGER_DEPTH)?;
+    m.add("CLOUD_COLLISION_POINTS", r2s2r_env::sim::CLOUD_COLLISION_POINTS)?;
     m.add("MAX_OBJECTS", scenes.max_objects)?;
     Ok(())
 }

@@ -10,7 +10,7 @@ use r2s2r_env::math::Point3;
 use r2s2r_env::mesh::{InsideTest, read_mesh};
 use r2s2r_env::reconstruct::{Normalization, OccupancyModel, OccupancySampleParams};
 use r2s2r_env::scene::load_scene;
-use r2s2r_env::sensing::{RgbImage, scene_picture, write_png};
+use r2s2r_env::sensing::{replica_picture, write_png};
 use r2s2r_env::stage::{
     ReconstructMethod, ReconstructReport, ReplicaJob, RetrievalSource, build_replica,
     training_samples as training_samples_of,
@@ -224,7 +224,6 @@ pub fn mesh_contains<'py>(
 /// Draws a scene above its replica (each as the oblique and top views of `show_scene`) into
 /// one PNG, atomically.
 #[pyfunction]
-#[pyo3(signature = (scene, replica, out, width=360, height=270))]
 pub fn show_replica(
     py: Python<'_>,
     scene: PathBuf,
@@ -233,15 +232,9 @@ pub fn show_replica(
     width: usize,
     height: usize,
 ) -> PyResult<()> {
-    if width < 16 || height < 16 || width > 4096 || height > 4096 {
-        return Err(Error::Argument(format!("width, height: values {width}, {height} must be within 16-4096")).into());
-    }
     run(py, move || {
-        let a = scene_picture(&load_scene(&scene)?, width, height)?;
-        let b = scene_picture(&load_scene(&replica)?, width, height)?;
-        let mut data = a.data;
-        data.extend_from_slice(&b.data);
-        write_png(&out, &RgbImage { width: a.width, height: a.height + b.height, data })?;
+        let image = replica_picture(&load_scene(&scene)?, &load_scene(&replica)?, width, height)?;
+        write_png(&out, &image)?;
         Ok(())
     })
 }

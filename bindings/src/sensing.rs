@@ -100,11 +100,7 @@ pub fn load_observation<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'
 ///     out: the `.png` to write.
 ///     width, height: size of each of the two views, pixels.
 #[pyfunction]
-#[pyo3(signature = (scene, out, width=480, height=360))]
 pub fn show_scene(py: Python<'_>, scene: PathBuf, out: PathBuf, width: usize, height: usize) -> PyResult<()> {
-    if width < 16 || height < 16 || width > 4096 || height > 4096 {
-        return Err(Error::Argument(format!("width, height: values {width}, {height} must be within 16-4096")).into());
-    }
     run(py, move || {
         let s = r2s2r_env::scene::load_scene(&scene)?;
         let img = scene_picture(&s, width, height)?;
@@ -124,7 +120,6 @@ pub fn show_scene(py: Python<'_>, scene: PathBuf, out: PathBuf, width: usize, he
 ///     scores: (G,) in 0-1.
 ///     finger_depth: the fingers' length along the approach, m.
 #[pyfunction]
-#[pyo3(signature = (scene, out, poses, widths, scores, finger_depth=0.05, width=480, height=360))]
 #[allow(clippy::too_many_arguments)]
 pub fn show_grasps(
     py: Python<'_>,
@@ -137,9 +132,6 @@ pub fn show_grasps(
     width: usize,
     height: usize,
 ) -> PyResult<()> {
-    if width < 16 || height < 16 || width > 4096 || height > 4096 {
-        return Err(Error::Argument(format!("width, height: values {width}, {height} must be within 16-4096")).into());
-    }
     let p = poses.as_array();
     let g = p.shape()[0];
     if p.shape()[1..] != [4, 4] || widths.len() != g || scores.len() != g {
@@ -312,7 +304,6 @@ pub fn fused_cloud<'py>(
 /// Returns:
 ///     list[numpy.ndarray]: float64 (N_i, 3) per object; empty for objects no view saw.
 #[pyfunction]
-#[pyo3(signature = (depth, masks, intrinsics, extrinsics, objects, voxel=0.0, nb_neighbors=20, std_ratio=2.0))]
 #[allow(clippy::too_many_arguments)]
 pub fn object_clouds<'py>(
     py: Python<'py>,
@@ -369,7 +360,7 @@ pub fn voxel_down_sample<'py>(
 /// Returns:
 ///     numpy.ndarray: float64 (N, 3) unit normals.
 #[pyfunction]
-#[pyo3(signature = (points, k=30, viewpoint=None))]
+#[pyo3(signature = (points, k, viewpoint=None))]
 pub fn estimate_normals<'py>(
     py: Python<'py>,
     points: PyReadonlyArray2<'py, f64>,
@@ -386,7 +377,6 @@ pub fn estimate_normals<'py>(
 
 /// Open3D's statistical outlier removal; returns the indices kept (int64, ascending).
 #[pyfunction]
-#[pyo3(signature = (points, nb_neighbors=20, std_ratio=2.0))]
 pub fn statistical_outliers<'py>(
     py: Python<'py>,
     points: PyReadonlyArray2<'py, f64>,

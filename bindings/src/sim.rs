@@ -117,7 +117,7 @@ impl PyGripper {
     /// the depth cloud. `poses`: G grasp frames, each 16 floats (row-major 4x4); `widths`: G
     /// openings, m; `points`: (N, 3) float64 observed cloud, world frame, m; `config`: the trial's
     /// `width_margin` and `pregrasp_distance`.
-    #[pyo3(signature = (poses, widths, points, min_points=3, config=None))]
+    #[pyo3(signature = (poses, widths, points, min_points, config=None))]
     fn cloud_collisions(
         &self,
         py: Python<'_>,

@@ -14,6 +14,7 @@ __version__: str
 __all__ = [
     "BACKGROUND_ID",
     "CAMERA_RIGS",
+    "CLOUD_COLLISION_POINTS",
     "CameraRig",
     "GraspConfig",
     "GraspEnvs",
@@ -28,12 +29,18 @@ __all__ = [
     "MAX_OBJECTS",
     "MIN_OBJECTS",
     "NOISE_MODELS",
+    "NORMALS_K",
     "NoiseModel",
+    "OUTLIER_NEIGHBORS",
+    "OUTLIER_STD_RATIO",
     "ObserveParams",
     "ObserveReport",
+    "PICTURE_FINGER_DEPTH",
+    "PICTURE_SIZE",
     "R2S2RError",
     "REASON_NAMES",
     "RECONSTRUCT_METHODS",
+    "REPLICA_PICTURE_SIZE",
     "ReconstructReport",
     "RetrievalSource",
     "Scene",
@@ -88,6 +95,13 @@ NOISE_MODELS: list[str]
 CAMERA_RIGS: list[str]
 MIN_OBJECTS: int
 MAX_OBJECTS: int
+OUTLIER_NEIGHBORS: int
+OUTLIER_STD_RATIO: float
+NORMALS_K: int
+PICTURE_SIZE: tuple[int, int]
+REPLICA_PICTURE_SIZE: tuple[int, int]
+PICTURE_FINGER_DEPTH: float
+CLOUD_COLLISION_POINTS: int
 
 class _Value:
     """Common methods of the core's value classes (not a runtime class)."""
@@ -250,7 +264,7 @@ class Gripper:
         poses: Sequence[Sequence[float]],
         widths: Sequence[float],
         points: NDArray[np.float64],
-        min_points: int = 3,
+        min_points: int,
         config: GraspConfig | None = None,
     ) -> list[bool]: ...
 
@@ -335,16 +349,16 @@ def describe_scene(path: _Path) -> SceneSummary: ...
 # sensing
 def observe(scene: _Path, out: _Path, params: ObserveParams) -> ObserveReport: ...
 def load_observation(path: _Path) -> dict[str, NDArray[Any]]: ...
-def show_scene(scene: _Path, out: _Path, width: int = 480, height: int = 360) -> None: ...
+def show_scene(scene: _Path, out: _Path, width: int, height: int) -> None: ...
 def show_grasps(
     scene: _Path,
     out: _Path,
     poses: NDArray[np.float64],
     widths: Sequence[float],
     scores: Sequence[float],
-    finger_depth: float = 0.05,
-    width: int = 480,
-    height: int = 360,
+    finger_depth: float,
+    width: int,
+    height: int,
 ) -> None: ...
 def tsdf_fuse(
     depth: NDArray[np.float32],
@@ -368,19 +382,17 @@ def object_clouds(
     intrinsics: NDArray[np.float64],
     extrinsics: NDArray[np.float64],
     objects: int,
-    voxel: float = 0.0,
-    nb_neighbors: int = 20,
-    std_ratio: float = 2.0,
+    voxel: float,
+    nb_neighbors: int,
+    std_ratio: float,
 ) -> list[NDArray[np.float64]]: ...
 def voxel_down_sample(
     points: NDArray[np.float64], voxel: float, normals: NDArray[np.float64] | None = None
 ) -> dict[str, NDArray[np.float64]]: ...
 def estimate_normals(
-    points: NDArray[np.float64], k: int = 30, viewpoint: tuple[float, float, float] | None = None
+    points: NDArray[np.float64], k: int, viewpoint: tuple[float, float, float] | None = None
 ) -> NDArray[np.float64]: ...
-def statistical_outliers(
-    points: NDArray[np.float64], nb_neighbors: int = 20, std_ratio: float = 2.0
-) -> NDArray[np.int64]: ...
+def statistical_outliers(points: NDArray[np.float64], nb_neighbors: int, std_ratio: float) -> NDArray[np.int64]: ...
 def radius_outliers(points: NDArray[np.float64], nb_points: int, radius: float) -> NDArray[np.int64]: ...
 def bench_sensing(
     input: _Path,
@@ -410,7 +422,7 @@ def training_samples(
     scenes: _Path, observe: ObserveParams, cloud_points: int | None = None, query_points: int | None = None
 ) -> dict[str, Any]: ...
 def mesh_contains(mesh: _Path, points: NDArray[np.float64]) -> NDArray[np.bool_]: ...
-def show_replica(scene: _Path, replica: _Path, out: _Path, width: int = 360, height: int = 270) -> None: ...
+def show_replica(scene: _Path, replica: _Path, out: _Path, width: int, height: int) -> None: ...
 
 # sim and labels
 def bench_can_grasp(variant: str = "both", trials: int = 20, warmup: int = 3, label: str = "default") -> list[str]: ...

@@ -14,7 +14,7 @@ from typing import Protocol
 import numpy as np
 
 from r2s2r import _r2s2r
-from r2s2r._r2s2r import RECONSTRUCT_METHODS, RetrievalSource
+from r2s2r._r2s2r import RECONSTRUCT_METHODS, REPLICA_PICTURE_SIZE, RetrievalSource
 from r2s2r.sensing import observe_params
 
 #: The reconstruction methods, by the names the core accepts.
@@ -128,7 +128,12 @@ def mesh_contains(mesh: str | os.PathLike, points) -> np.ndarray:
 
 
 def show_replica(
-    scene: str | os.PathLike, replica: str | os.PathLike, out: str | os.PathLike, *, width: int = 360, height: int = 270
+    scene: str | os.PathLike,
+    replica: str | os.PathLike,
+    out: str | os.PathLike,
+    *,
+    width: int = REPLICA_PICTURE_SIZE[0],
+    height: int = REPLICA_PICTURE_SIZE[1],
 ) -> None:
     """Draw ``scene`` above its ``replica`` (oblique and top views each) into the PNG ``out``."""
     _r2s2r.show_replica(os.fspath(scene), os.fspath(replica), os.fspath(out), int(width), int(height))

@@ -7,7 +7,17 @@ import os
 import numpy as np
 
 from r2s2r import _r2s2r
-from r2s2r._r2s2r import TABLE_ID, CameraRig, NoiseModel, ObserveParams
+from r2s2r._r2s2r import (
+    NORMALS_K,
+    OUTLIER_NEIGHBORS,
+    OUTLIER_STD_RATIO,
+    PICTURE_FINGER_DEPTH,
+    PICTURE_SIZE,
+    TABLE_ID,
+    CameraRig,
+    NoiseModel,
+    ObserveParams,
+)
 
 
 def observe_params(
@@ -53,7 +63,9 @@ def load(path: str | os.PathLike) -> dict:
     return _r2s2r.load_observation(os.fspath(path))
 
 
-def show(scene: str | os.PathLike, out: str | os.PathLike, *, width: int = 480, height: int = 360) -> None:
+def show(
+    scene: str | os.PathLike, out: str | os.PathLike, *, width: int = PICTURE_SIZE[0], height: int = PICTURE_SIZE[1]
+) -> None:
     """Draw ``scene`` from an oblique camera and from above, side by side, into the PNG ``out``."""
     _r2s2r.show_scene(os.fspath(scene), os.fspath(out), int(width), int(height))
 
@@ -65,9 +77,9 @@ def show_grasps(
     widths,
     scores=None,
     *,
-    finger_depth: float = 0.05,
-    width: int = 480,
-    height: int = 360,
+    finger_depth: float = PICTURE_FINGER_DEPTH,
+    width: int = PICTURE_SIZE[0],
+    height: int = PICTURE_SIZE[1],
 ) -> None:
     """Draw ``scene`` as :func:`show` does with grasps over it: ``poses`` (G, 4, 4) grasp frames,
     ``widths`` (G,) m, ``scores`` (G,) in 0-1 (red 0 to green 1; default all 1), into the PNG ``out``."""
@@ -153,8 +165,8 @@ def object_clouds(
     objects: int | None = None,
     *,
     voxel: float = 0.0,
-    nb_neighbors: int = 20,
-    std_ratio: float = 2.0,
+    nb_neighbors: int = OUTLIER_NEIGHBORS,
+    std_ratio: float = OUTLIER_STD_RATIO,
 ) -> list[np.ndarray]:
     """Per-object world clouds from an observation (dict or ``.npz`` path): entry i holds the
     points of mask id i + 1, optionally voxel down-sampled (``voxel`` m), then filtered by Open3D's
@@ -180,14 +192,16 @@ def voxel_down_sample(points, voxel: float, normals=None) -> dict:
     return _r2s2r.voxel_down_sample(_points(points), float(voxel), None if normals is None else _points(normals))
 
 
-def estimate_normals(points, k: int = 30, viewpoint=None) -> np.ndarray:
+def estimate_normals(points, k: int = NORMALS_K, viewpoint=None) -> np.ndarray:
     """Unit normals (N, 3) by PCA of each point's ``k`` nearest neighbours (Open3D's default k is 30),
     flipped to face ``viewpoint`` (a camera centre) when given."""
     vp = None if viewpoint is None else tuple(float(v) for v in viewpoint)
     return _r2s2r.estimate_normals(_points(points), int(k), vp)
 
 
-def remove_statistical_outliers(points, nb_neighbors: int = 20, std_ratio: float = 2.0) -> np.ndarray:
+def remove_statistical_outliers(
+    points, nb_neighbors: int = OUTLIER_NEIGHBORS, std_ratio: float = OUTLIER_STD_RATIO
+) -> np.ndarray:
     """Indices (int64, ascending) kept by Open3D's ``remove_statistical_outlier``."""
     return _r2s2r.statistical_outliers(_points(points), int(nb_neighbors), float(std_ratio))
 

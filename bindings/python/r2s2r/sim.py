@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from r2s2r import _r2s2r, shipped
-from r2s2r._r2s2r import GraspConfig, Gripper
+from r2s2r._r2s2r import CLOUD_COLLISION_POINTS, GraspConfig, Gripper
 
 
 def gripper_folder(gripper: str | os.PathLike) -> Path:
@@ -75,7 +75,7 @@ def simulate_grasp(
 
 
 def cloud_collisions(
-    gripper: str | os.PathLike | Gripper, poses, widths, points, min_points: int = 3, **fields
+    gripper: str | os.PathLike | Gripper, poses, widths, points, min_points: int = CLOUD_COLLISION_POINTS, **fields
 ) -> np.ndarray:
     """For each grasp (``poses`` (G,4,4), ``widths`` (G,)), whether the pre-shaped gripper passes
     through at least ``min_points`` of the observed cloud ``points`` (N,3) at the grasp pose or on

@@ -14,13 +14,15 @@ pub use self::image::{RgbImage, write_png};
 pub use self::kinect::KinectParams;
 pub use self::neighbors::NeighborGrid;
 pub use self::noise::{NoiseModel, apply_noise, view_seed};
-pub use self::normals::estimate_normals;
+pub use self::normals::{NORMALS_K, estimate_normals};
 pub use self::npz::{NpyArray, npz_bytes, parse_npz};
 pub use self::observation::{
     OBSERVATION_FORMAT_VERSION, ObjectCloudParams, Observation, ObserveParams, check_camera, observe_scene,
 };
 pub use self::outliers::{mean_neighbor_distances, remove_radius_outliers, remove_statistical_outliers};
-pub use self::picture::{GraspMark, grasp_picture, scene_picture};
+pub use self::picture::{
+    GraspMark, PICTURE_FINGER_DEPTH, PICTURE_SIZE, REPLICA_PICTURE_SIZE, grasp_picture, replica_picture, scene_picture,
+};
 pub use self::point_cloud::{PointCloud, back_project, fuse_views, split_by_instance};
 pub use self::render::{
     BACKGROUND_ID, DepthView, MAX_DEPTH, MIN_DEPTH, Renderer, TABLE_ID, TABLE_THICKNESS, instance_colour,

@@ -3,6 +3,9 @@
 use super::NeighborGrid;
 use crate::math::{Point3, Vector3};
 
+/// Neighbours per normal when none is asked for: Open3D's default.
+pub const NORMALS_K: usize = 30;
+
 /// Normal of every point: the least-variance direction of its `k` nearest neighbours (self
 /// included; Open3D's default k is 30). Points with fewer than 3 neighbours get +z, as in Open3D.
 /// With `viewpoint`, each normal is flipped to face it (a camera centre); otherwise the sign is

@@ -5,10 +5,33 @@ use super::{Camera, Intrinsics, Renderer, RgbImage, SensingError};
 use crate::math::{Isometry3, Point3, Real};
 use crate::scene::Scene;
 
+/// Size of each of a picture's two views, pixels (width, height): large enough to tell a mug's
+/// handle from a can at the shipped scenes' scale.
+pub const PICTURE_SIZE: (usize, usize) = (480, 360);
+
+/// Size of each view when a scene and its replica are stacked in one picture, pixels.
+pub const REPLICA_PICTURE_SIZE: (usize, usize) = (360, 270);
+
+/// Length of a drawn grasp's fingers along the approach, m (VGN's finger depth).
+pub const PICTURE_FINGER_DEPTH: Real = 0.05;
+
+/// The smallest and largest view edge, pixels.
+const VIEW_EDGE_RANGE: (usize, usize) = (16, 4096);
+
 /// Renders `scene` twice, from the front at 45° elevation and from straight above, into one
 /// image of `2·width × height` pixels.
 pub fn scene_picture(scene: &Scene, width: usize, height: usize) -> Result<RgbImage, SensingError> {
     Ok(picture_views(scene, width, height)?.0)
+}
+
+/// `scene` above `replica`, each as [`scene_picture`] draws it, in one image of
+/// `2·width × 2·height` pixels.
+pub fn replica_picture(scene: &Scene, replica: &Scene, width: usize, height: usize) -> Result<RgbImage, SensingError> {
+    let a = scene_picture(scene, width, height)?;
+    let b = scene_picture(replica, width, height)?;
+    let mut data = a.data;
+    data.extend_from_slice(&b.data);
+    Ok(RgbImage { width: a.width, height: a.height + b.height, data })
 }
 
 /// A grasp drawn over a picture: its frame (origin at the TCP, z approach, x closing), its
@@ -71,6 +94,12 @@ fn draw_line(image: &mut RgbImage, x0: Real, w: Real, a: (Real, Real), b: (Real,
 
 /// The two views of [`scene_picture`] side by side, and their cameras (oblique, top).
 fn picture_views(scene: &Scene, width: usize, height: usize) -> Result<(RgbImage, [Camera; 2]), SensingError> {
+    let (lo, hi) = VIEW_EDGE_RANGE;
+    for (field, v) in [("picture width", width), ("picture height", height)] {
+        if !(lo..=hi).contains(&v) {
+            return Err(SensingError::parameter(field, v, "must be within 16-4096 pixels"));
+        }
+    }
     let renderer = Renderer::new(scene)?;
     // Frame the occupied part of the table, with a margin, whatever the scene's extent.
     let reach = scene

@@ -49,6 +49,10 @@ pub fn closing_extents(poses: &[Isometry3], gaps: &[FingerGap], cloud: &[Point3]
         .collect()
 }
 
+/// Observed points inside the gripper that count as a collision when none is asked for: one
+/// stray depth pixel is noise, three in the gripper's volume are a surface.
+pub const CLOUD_COLLISION_POINTS: usize = 3;
+
 /// Approach poses are checked this far apart, m.
 const APPROACH_STEP: Real = 0.01;
 

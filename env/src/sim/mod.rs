@@ -2,7 +2,7 @@
 //! contacts stiff enough for grasping, and grasp trials with a noisy planner.
 
 pub use self::can_grasp_bench::{CanGraspVariant, can_grasp_trial_bench};
-pub use self::cloud_collision::{FingerGap, closing_extents, cloud_collisions};
+pub use self::cloud_collision::{CLOUD_COLLISION_POINTS, FingerGap, closing_extents, cloud_collisions};
 pub use self::error::SimError;
 pub use self::grasp::Grasp;
 pub use self::grasp_config::{GraspConfig, PlannerParams};

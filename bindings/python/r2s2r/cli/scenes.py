@@ -4,7 +4,7 @@ from __future__ import annotations
 
 
 def add_parser(sub) -> None:
-    from r2s2r._r2s2r import MAX_OBJECTS, MIN_OBJECTS
+    from r2s2r._r2s2r import MAX_OBJECTS, MIN_OBJECTS, PICTURE_SIZE
 
     p = sub.add_parser(
         "scenes",
@@ -37,8 +37,9 @@ def add_parser(sub) -> None:
     s = verbs.add_parser("show", help="draw a scene (oblique and top views) as a PNG")
     s.add_argument("file", help="a scene .json file")
     s.add_argument("--out", required=True, help="the .png to write")
-    s.add_argument("--width", type=int, default=480, help="width of each view, pixels (default 480)")
-    s.add_argument("--height", type=int, default=360, help="height of each view, pixels (default 360)")
+    w, h = PICTURE_SIZE
+    s.add_argument("--width", type=int, default=w, help=f"width of each view, pixels (default {w})")
+    s.add_argument("--height", type=int, default=h, help=f"height of each view, pixels (default {h})")
     s.set_defaults(run=run_show)
 
     i = verbs.add_parser("info", help="validate a scene file and print its objects")
