@@ -217,3 +217,14 @@ def test_scene_loads_summarises_and_pickles_as_its_path(tmp_path):
     assert again.summary() == summary
     saved = s.save(tmp_path / "copy")
     assert scenes.describe(saved)["objects"] == summary.to_dict()["objects"]
+
+
+def test_agent_verbs_without_the_agents_say_how_to_install_them(monkeypatch, capsys):
+    import r2s2r.cli as cli
+
+    monkeypatch.setattr(cli, "entry_points", lambda group: [])
+    assert cli.main(["demo", "--quick"]) == 2
+    assert "pip install r2s2r-agents" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="pip install r2s2r-agents"):
+        monkeypatch.setattr(r2s2r.reconstruct, "entry_points", lambda group: [])
+        r2s2r.reconstruct.occupancy_model()

@@ -58,9 +58,8 @@ def build_parser() -> argparse.ArgumentParser:
         if verb in plugins:
             plugins.pop(verb).load().add_parser(sub)
         else:
-            p = sub.add_parser(verb, help=f"{help_text} (needs r2s2r-agents)", add_help=True)
-            p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
-            p.set_defaults(run=_missing(verb))
+            p = sub.add_parser(verb, help=f"{help_text} (needs r2s2r-agents)")
+            p.set_defaults(run=_missing(verb), missing=True)
     for ep in sorted(plugins.values(), key=lambda e: e.name):
         if ep.name not in VERBS:
             ep.load().add_parser(sub)
@@ -68,7 +67,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    # A verb whose package is missing takes any arguments, so that it can say what to install.
+    args, extra = parser.parse_known_args(argv)
+    if extra and not getattr(args, "missing", False):
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
     from r2s2r import R2S2RError
 
     try:
