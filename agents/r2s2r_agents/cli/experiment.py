@@ -7,6 +7,8 @@ import os
 
 
 def add_parser(sub) -> None:
+    from r2s2r._r2s2r import NOISE_MODELS
+
     p = sub.add_parser(
         "experiment",
         help="run one of the paper's experiments",
@@ -24,7 +26,7 @@ def add_parser(sub) -> None:
     r.add_argument("--per-category", type=int, default=8, help="retrieval database size without --train-scenes")
     r.add_argument("--metrics-points", type=int, default=100_000, help="samples per metric (default 100000)")
     r.add_argument(
-        "--noise", choices=["none", "kinect", "gamma"], default="kinect", help="depth noise (default kinect)"
+        "--noise", choices=NOISE_MODELS, default="kinect", help="depth noise (default kinect, the paper's sensor)"
     )
     r.add_argument("--pictures", type=int, default=3, help="scenes drawn beside their replicas (default 3)")
     r.add_argument("--seed", type=int, default=0, help="noise seed; scene k uses seed + k (default 0)")

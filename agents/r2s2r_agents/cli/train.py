@@ -8,6 +8,8 @@ import os
 
 
 def add_parser(sub) -> None:
+    from r2s2r._r2s2r import NOISE_MODELS
+
     p = sub.add_parser(
         "train",
         help="train a network: convonet (reconstruction), cgn or vgn (grasps)",
@@ -41,7 +43,7 @@ def add_parser(sub) -> None:
         "--threads", type=int, default=1, help="torch threads (default 1: on shared cores, 2 threads ran 10x slower)"
     )
     c.add_argument(
-        "--noise", choices=["none", "kinect", "gamma"], default="kinect", help="depth noise (default kinect)"
+        "--noise", choices=NOISE_MODELS, default="kinect", help="depth noise (default kinect, the paper's sensor)"
     )
     c.add_argument("--cache", default=None, help="cache directory (default ~/.cache/r2s2r/convonet)")
     c.add_argument("--seed", type=int, default=0, help="seed of scenes, noise, split and weights (default 0)")
