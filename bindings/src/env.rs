@@ -160,15 +160,6 @@ fn log_dict<'py>(py: Python<'py>, log: &EpisodeLog) -> PyResult<Bound<'py, PyDic
     Ok(d)
 }
 
-/// The name of a noise model, as its `FromStr` reads it.
-fn noise_name(noise: &NoiseModel) -> &'static str {
-    match noise {
-        NoiseModel::None => "none",
-        NoiseModel::Kinect(_) => "kinect",
-        NoiseModel::Gamma(_) => "gamma",
-    }
-}
-
 /// The core's defaults for every keyword argument of the Python envs that has one, under the
 /// Python names: the envs' signatures take their defaults from here, so each is defined once.
 ///
@@ -198,7 +189,7 @@ pub fn env_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("camera_radius", radius)?;
     d.set_item("camera_height", height)?;
     d.set_item("image_size", (o.intrinsics.width, o.intrinsics.height))?;
-    d.set_item("noise", noise_name(&o.noise))?;
+    d.set_item("noise", o.noise.name())?;
     d.set_item("noise_level", o.level)?;
     d.set_item("planner_noise", p.grasp.planner.noise_scale)?;
     d.set_item("points", o.points)?;

@@ -135,7 +135,7 @@ impl From<Error> for PyErr {
             Error::Argument(m) => PyValueError::new_err(m),
             Error::Panic(m) => R2S2RError::new_err(format!("internal error (please report): {m}")),
             Error::Scene(SceneError::BadParameter { .. })
-            | Error::Object(ObjectError::UnknownCategory(_))
+            | Error::Object(ObjectError::UnknownCategory(_) | ObjectError::UnknownUpAxis(_))
             | Error::Reconstruct(ReconstructError::BadParameter { .. })
             | Error::Sensing(SensingError::Parameter { .. } | SensingError::Intrinsics { .. }) => {
                 PyValueError::new_err(e_to_string(&e))

@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
-use r2s2r_env::stage::{CategoryCount, ImportSummary, import_object_file, import_params, up_axis, write_object_set};
+use r2s2r_env::stage::{CategoryCount, ImportSummary, import_object_file, import_params, write_object_set};
 
 use crate::detach::run;
 use crate::values::{py_of, value_class};
@@ -57,7 +57,7 @@ pub fn import_object(
     params.density = density.unwrap_or(params.density);
     params.friction = friction.unwrap_or(params.friction);
     if let Some(u) = up {
-        params.up = up_axis(u).map_err(crate::error::Error::from)?;
+        params.up = u.parse().map_err(crate::error::Error::from)?;
     }
     params.cache_dir = cache_dir;
     run(py, move || Ok(import_object_file(&path, &params, &out)?)).map(PyImportSummary)

@@ -2,8 +2,9 @@
 
 A candidate is positive when its mean success over ``trials`` executions with planner noise is
 at least ``threshold`` (``r2s2r.LABEL_THRESHOLD``, the paper's 0.7; ``trials=1`` is its one-trial
-ablation). The result is one ``.npz`` per scene; :func:`load_labels` reads it. An interrupted run (Ctrl-C) keeps its
-finished chunks in ``OUT.partial/`` and resumes from them when run again with the same inputs.
+ablation). The result is one ``.npz`` per scene; :func:`load_labels` reads it. An interrupted
+run (Ctrl-C) keeps its finished chunks in ``OUT.partial/`` and resumes from them when run again
+with the same inputs.
 
 Arrays of a label file (N candidates, K trials):
 

@@ -23,9 +23,6 @@ pub const DEFAULT_GRIPPER: &str = "panda";
 /// otherwise, pixels: the observation's default size.
 pub const DEFAULT_RENDER_SIZE: [usize; 2] = [320, 240];
 
-/// Allowed width and height of a [`super::GraspEnv::render_rgb`] view, pixels.
-pub const RENDER_SIZE_RANGE: RangeInclusive<usize> = 16..=4096;
-
 /// Allowed number of envs in one batch ([`super::GraspEnv::batch`]).
 pub const BATCH_RANGE: RangeInclusive<usize> = 1..=4096;
 

@@ -6,7 +6,7 @@ use rapier3d::prelude::{Pose, SharedShape};
 use rayon::prelude::*;
 
 use super::env_observation::{Seen, observe_views};
-use super::env_params::{BATCH_RANGE, RENDER_SIZE_RANGE};
+use super::env_params::BATCH_RANGE;
 use super::process_pool::in_process_pool;
 use super::{
     ACTION_LEN, EnvError, EnvObservation, EnvParams, SceneSet, TargetRule, Variant, decode_action, encode_grasp,
@@ -14,7 +14,7 @@ use super::{
 use crate::gripper::GripperModel;
 use crate::math::{Real, to_glam_pose};
 use crate::scene::{Scene, SettleParams, rearrange_scene, settle_scene};
-use crate::sensing::{Camera, DepthView, Renderer, RgbImage, check_camera, scene_picture};
+use crate::sensing::{Camera, DepthView, PICTURE_EDGE_RANGE, Renderer, RgbImage, check_camera, scene_picture};
 use crate::sim::{Grasp, GraspWorld, Outcome};
 
 /// Version of the benchmark protocol (scenes' success rule, action and observation meaning);
@@ -474,13 +474,13 @@ impl GraspEnv {
 
     /// A picture of the current scene from an oblique camera and from above, side by side
     /// (`2·width × height`), each object in its instance colour; width and height within
-    /// [`RENDER_SIZE_RANGE`].
+    /// [`PICTURE_EDGE_RANGE`].
     pub fn render_rgb(&self, width: usize, height: usize) -> Result<RgbImage, EnvError> {
-        if !(RENDER_SIZE_RANGE.contains(&width) && RENDER_SIZE_RANGE.contains(&height)) {
+        if !(PICTURE_EDGE_RANGE.contains(&width) && PICTURE_EDGE_RANGE.contains(&height)) {
             return Err(EnvError::parameter(
                 "render_size",
                 format!("({width}, {height})"),
-                format!("width and height must be in {}-{}", RENDER_SIZE_RANGE.start(), RENDER_SIZE_RANGE.end()),
+                format!("width and height must be in {}-{}", PICTURE_EDGE_RANGE.start(), PICTURE_EDGE_RANGE.end()),
             ));
         }
         let ep = self.episode.as_ref().ok_or(EnvError::Order("render() before reset(): call reset() first"))?;

@@ -6,7 +6,7 @@ pub use self::action::{ACTION_LEN, decode_action, encode_grasp};
 pub use self::env_observation::EnvObservation;
 pub use self::env_params::{
     BATCH_RANGE, ClutterParams, DEFAULT_GRIPPER, DEFAULT_RENDER_SIZE, DEFAULT_SCENES, DEFAULT_SPLIT, EnvParams,
-    ObsMode, ObsParams, RENDER_SIZE_RANGE, TargetRule, Variant, Workspace,
+    ObsMode, ObsParams, TargetRule, Variant, Workspace,
 };
 pub use self::error::EnvError;
 pub use self::grasp_env::{

@@ -6,6 +6,9 @@ pub enum ObjectError {
     /// A category name that is not one of bottle, bowl, can, mug.
     #[error("category: unknown value {0:?} (expected one of bottle, bowl, can, mug)")]
     UnknownCategory(String),
+    /// An up-axis name that is not y or z.
+    #[error("up: unknown value {0:?} (expected y or z)")]
+    UnknownUpAxis(String),
     /// A shape parameter outside its valid range.
     #[error("object {id}: field {field}: value {value} {reason}")]
     BadParameter {

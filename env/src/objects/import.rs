@@ -19,6 +19,19 @@ pub enum UpAxis {
     Z,
 }
 
+/// An up axis by name: `y` or `z`, either case.
+impl std::str::FromStr for UpAxis {
+    type Err = ObjectError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "z" | "Z" => Ok(UpAxis::Z),
+            "y" | "Y" => Ok(UpAxis::Y),
+            other => Err(ObjectError::UnknownUpAxis(other.to_string())),
+        }
+    }
+}
+
 /// How to read one object file: its identity, units, orientation and material.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImportParams {

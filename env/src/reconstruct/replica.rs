@@ -58,7 +58,7 @@ pub struct ReplicaReport {
 }
 
 /// Where a replica's time went, in seconds summed over objects.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StageSeconds {
     /// Fusing the views into object clouds, outlier removal and the bad-input rules.
     pub clouds: f64,

@@ -21,7 +21,8 @@ pub use self::observation::{
 };
 pub use self::outliers::{mean_neighbor_distances, remove_radius_outliers, remove_statistical_outliers};
 pub use self::picture::{
-    GraspMark, PICTURE_FINGER_DEPTH, PICTURE_SIZE, REPLICA_PICTURE_SIZE, grasp_picture, replica_picture, scene_picture,
+    GraspMark, PICTURE_EDGE_RANGE, PICTURE_FINGER_DEPTH, PICTURE_SIZE, REPLICA_PICTURE_SIZE, grasp_picture,
+    replica_picture, scene_picture,
 };
 pub use self::point_cloud::{PointCloud, back_project, fuse_views, split_by_instance};
 pub use self::render::{

@@ -101,6 +101,15 @@ pub fn view_seed(seed: u64, view: usize) -> u64 {
 impl NoiseModel {
     /// The names [`std::str::FromStr`] accepts.
     pub const NAMES: [&'static str; 3] = ["none", "kinect", "gamma"];
+
+    /// The model's name, as [`std::str::FromStr`] reads it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            NoiseModel::None => "none",
+            NoiseModel::Kinect(_) => "kinect",
+            NoiseModel::Gamma(_) => "gamma",
+        }
+    }
 }
 
 /// A model by name, with its reference parameters: `none`, `kinect` (SimKinect) or `gamma` (GIGA).

@@ -1,6 +1,8 @@
 //! Pictures a person can check at a glance: a scene from an oblique camera and from above,
 //! side by side, each object in its instance colour.
 
+use std::ops::RangeInclusive;
+
 use super::{Camera, Intrinsics, Renderer, RgbImage, SensingError};
 use crate::math::{Isometry3, Point3, Real};
 use crate::scene::Scene;
@@ -15,8 +17,8 @@ pub const REPLICA_PICTURE_SIZE: (usize, usize) = (360, 270);
 /// Length of a drawn grasp's fingers along the approach, m (VGN's finger depth).
 pub const PICTURE_FINGER_DEPTH: Real = 0.05;
 
-/// The smallest and largest view edge, pixels.
-const VIEW_EDGE_RANGE: (usize, usize) = (16, 4096);
+/// The smallest and largest edge of a picture's view, pixels.
+pub const PICTURE_EDGE_RANGE: RangeInclusive<usize> = 16..=4096;
 
 /// Renders `scene` twice, from the front at 45° elevation and from straight above, into one
 /// image of `2·width × height` pixels.
@@ -94,9 +96,8 @@ fn draw_line(image: &mut RgbImage, x0: Real, w: Real, a: (Real, Real), b: (Real,
 
 /// The two views of [`scene_picture`] side by side, and their cameras (oblique, top).
 fn picture_views(scene: &Scene, width: usize, height: usize) -> Result<(RgbImage, [Camera; 2]), SensingError> {
-    let (lo, hi) = VIEW_EDGE_RANGE;
     for (field, v) in [("picture width", width), ("picture height", height)] {
-        if !(lo..=hi).contains(&v) {
+        if !PICTURE_EDGE_RANGE.contains(&v) {
             return Err(SensingError::parameter(field, v, "must be within 16-4096 pixels"));
         }
     }

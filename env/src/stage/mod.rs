@@ -4,11 +4,11 @@
 
 pub use self::error::StageError;
 pub use self::label::{LabelReport, WorkerWorlds, label_file};
-pub use self::objects::{CategoryCount, ImportSummary, import_object_file, import_params, up_axis, write_object_set};
+pub use self::objects::{CategoryCount, ImportSummary, import_object_file, import_params, write_object_set};
 pub use self::observe::{ObserveReport, observe_file};
 pub use self::reconstruct::{
-    ObjectScore, ReconstructMethod, ReconstructReport, ReplicaJob, RetrievalSource, StageTimes, build_replica,
-    retrieval_database, training_samples,
+    ObjectScore, ReconstructMethod, ReconstructReport, ReplicaJob, RetrievalSource, build_replica, retrieval_database,
+    training_samples,
 };
 pub use self::scenes::{ObjectSummary, SceneSummary, describe_scene_file, generate_scene_dir, rearrange_scene_dir};
 

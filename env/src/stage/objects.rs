@@ -7,7 +7,7 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 use super::StageError;
-use crate::objects::{Category, ImportParams, ObjectSet, ObjectSetParams, Split, UpAxis, import_object, save_object};
+use crate::objects::{Category, ImportParams, ObjectSet, ObjectSetParams, Split, import_object, save_object};
 
 /// Objects of one category in a written set.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -78,17 +78,6 @@ pub struct ImportSummary {
     pub cached_decomposition: bool,
     /// What repair changed.
     pub repair: String,
-}
-
-/// An up axis by name: `z` or `y` (either case).
-pub fn up_axis(name: &str) -> Result<UpAxis, StageError> {
-    match name {
-        "z" | "Z" => Ok(UpAxis::Z),
-        "y" | "Y" => Ok(UpAxis::Y),
-        other => {
-            Err(StageError::Argument { field: "up", value: format!("{other:?}"), reason: "expected y or z".into() })
-        }
-    }
 }
 
 /// Imports the mesh file `path` (OBJ, STL or PLY) with `params` (scaled, turned z-up,

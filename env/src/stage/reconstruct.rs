@@ -13,7 +13,7 @@ use crate::mesh::{ShapeMetrics, ShapeMetricsParams};
 use crate::objects::{ObjectModel, ObjectSet, ObjectSetParams, Split};
 use crate::reconstruct::{
     OccupancyModel, OccupancySample, OccupancySampleParams, ReconstructParams, RetrievalDatabase, ShapeMethod,
-    occupancy_samples, reconstruct_scene,
+    StageSeconds, occupancy_samples, reconstruct_scene,
 };
 use crate::scene::{Scene, SceneSource, load_scene, load_scene_dir, save_scene};
 use crate::sensing::{Observation, ObserveParams, observe_scene};
@@ -131,17 +131,6 @@ pub struct ReplicaJob {
     pub out_dir: PathBuf,
 }
 
-/// Seconds of each reconstruction stage, summed over objects.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct StageTimes {
-    /// Object clouds: fusion, outlier removal, the bad-input rules.
-    pub clouds: f64,
-    /// The method's meshes, simplification included.
-    pub shape: f64,
-    /// Convex decomposition.
-    pub decompose: f64,
-}
-
 /// One source object in the report.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ObjectScore {
@@ -183,7 +172,7 @@ pub struct ReconstructReport {
     /// Seconds in reconstruction (clouds, shape, decomposition; not observing, saving or scoring).
     pub seconds: f64,
     /// Each stage's own seconds.
-    pub stage_seconds: StageTimes,
+    pub stage_seconds: StageSeconds,
     /// Per source object.
     pub objects: Vec<ObjectScore>,
 }
@@ -232,11 +221,7 @@ pub fn build_replica(
         notes: report.notes,
         evaluated: report.evaluated,
         seconds,
-        stage_seconds: StageTimes {
-            clouds: report.seconds.clouds,
-            shape: report.seconds.shape,
-            decompose: report.seconds.decompose,
-        },
+        stage_seconds: report.seconds,
         objects,
     })
 }

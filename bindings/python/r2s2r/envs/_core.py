@@ -15,9 +15,8 @@ from gymnasium import spaces
 
 from r2s2r import _r2s2r, shipped
 
-# MAX_DEPTH: the renderer's ray length, m; TABLE_ID: the table's instance id (0 is background,
-# object index + 1 the objects). Both are the core's.
-from r2s2r._r2s2r import MAX_DEPTH, TABLE_ID, GraspConfig  # noqa: E402
+# The renderer's ray length (m) and the table's instance id bound the observation spaces.
+from r2s2r._r2s2r import MAX_DEPTH, TABLE_ID, GraspConfig
 from r2s2r.sim import load_gripper
 
 
