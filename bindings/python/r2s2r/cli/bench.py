@@ -15,14 +15,14 @@ def add_parser(sub) -> None:
         "what",
         choices=["objects", "can-grasp", "label", "ray", "env", "sensing", "reconstruct"],
         help="objects: build the 546-object set; sample+settle a scene. "
-        "can-grasp: the peers' standard can-grasp trial (one JSON line, as shared/bench/peers). "
+        "can-grasp: the peers' standard can-grasp trial (one JSON line, the peer harness's format). "
         "label: label a 10-object scene (--candidates x --label-trials), beside VGN's PyBullet labeller estimated "
         "from the peers' per-trial CPU time (--peer-results). "
         "ray: the same labelling run locally, then on a local Ray cluster of 1 and of 2 workers (--repeats runs "
         "each, median). "
         "env: grasp attempts per second through R2S2RGrasp (reset + step, observation included), "
         "single env vs the native vector env. "
-        "sensing: the sensing peers' tasks on their shared input (JSON lines, as shared/bench/sensing). "
+        "sensing: the sensing peers' tasks on their shared input folder (JSON lines, the sensing harness's format). "
         "reconstruct: the replica of --scene (default the shipped test_0000) by --method (default convonet), "
         "observation, clouds, shape and VHACD with an empty decomposition cache each time; wall seconds per object "
         "(decomposition overlaps the next object's shape on a second thread) and each stage's own seconds",
@@ -50,7 +50,7 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--peer-results",
         default=None,
-        help="label: a peers' JSON-lines file (shared/bench/peers/results/runN.jsonl) for the PyBullet estimate",
+        help="label: a results file of the peer harness (JSON lines) for the PyBullet estimate",
     )
     p.add_argument("--attempts", type=int, default=20, help="env: grasp attempts per timed pass (default 20)")
     p.add_argument("--num-envs", type=int, default=2, help="env: sub-envs of the native vector env (default 2)")
