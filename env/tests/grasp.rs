@@ -304,7 +304,7 @@ const GOOD: &str = r#"<robot name="t">
     <limit lower="0" upper="0.04" effort="40" velocity="1"/><mimic joint="left"/></joint>
 </robot>"#;
 
-const MANIFEST: &str = r#"{"name": "toy", "tcp_link": "palm", "tcp_xyz": [0, 0, 0.09],
+const MANIFEST: &str = r#"{"name": "toy", "tcp_link": "palm", "tcp_xyz": [0, 0, 0.065],
   "approach_axis": [0, 0, 1], "closing_axis": [0, 1, 0], "drive_joint": "left",
   "open_value": 0.04, "closed_value": 0.0, "max_width": 0.08, "force_limit": 40.0,
   "finger_links": ["lf", "rf"]}"#;

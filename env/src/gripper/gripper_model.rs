@@ -47,8 +47,12 @@ pub struct GripperJoint {
     pub axis: nalgebra::Unit<Vector3>,
     /// Lower and upper limits, m or rad.
     pub limits: [Real; 2],
-    /// Motor force (N) or torque (N·m) limit.
+    /// The URDF's `<limit effort>`: force (N) or torque (N·m). Used only when the manifest gives
+    /// no grip force.
     pub effort: Real,
+    /// The motor's force (N) or torque (N·m) cap in simulation: the grip force at the pads
+    /// through this joint's lever (see [`GripperModel::grip_force`]).
+    pub motor_cap: Real,
     /// Joint value = `coupling.0 × drive value + coupling.1` (mimic, resolved to the drive).
     pub coupling: (Real, Real),
 }
@@ -65,6 +69,70 @@ impl GripperJoint {
             }
         }
     }
+}
+
+/// The URDF and manifest of a gripper given as a folder (holding exactly one `*.urdf` and a
+/// `manifest.json`) or as a URDF file (with `manifest.json` beside it).
+pub fn gripper_files(path: &Path) -> Result<(std::path::PathBuf, std::path::PathBuf), GripperError> {
+    let io = |source| GripperError::Io { path: path.into(), source };
+    let (urdf, dir) = if path.is_dir() {
+        let mut urdfs: Vec<std::path::PathBuf> = std::fs::read_dir(path)
+            .map_err(io)?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.is_file() && p.extension().is_some_and(|e| e.eq_ignore_ascii_case("urdf")))
+            .collect();
+        urdfs.sort();
+        match urdfs.len() {
+            1 => (urdfs.remove(0), path.to_path_buf()),
+            n => {
+                let names: Vec<String> =
+                    urdfs.iter().map(|u| u.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
+                return Err(GripperError::BadElement {
+                    path: path.into(),
+                    element: "gripper folder".into(),
+                    value: format!("{n} URDF files {names:?}"),
+                    reason: "a gripper folder holds exactly one *.urdf; pass the URDF file itself to choose".into(),
+                });
+            }
+        }
+    } else if path.is_file() {
+        (path.to_path_buf(), path.parent().map(Path::to_path_buf).unwrap_or_default())
+    } else {
+        return Err(io(std::io::Error::new(std::io::ErrorKind::NotFound, "no gripper folder or URDF file here")));
+    };
+    let manifest = dir.join("manifest.json");
+    if !manifest.is_file() {
+        return Err(GripperError::Io {
+            path: manifest,
+            source: std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!("no manifest beside {} (make one with `r2s2r grippers import`)", urdf.display()),
+            ),
+        });
+    }
+    Ok((urdf, manifest))
+}
+
+/// A gripper's kinematic tree before its manifest is applied, as the URDF importer builds it.
+#[derive(Clone, Debug)]
+pub(super) struct Parts {
+    pub links: Vec<GripperLink>,
+    pub joints: Vec<GripperJoint>,
+    pub drive: usize,
+    pub fingers: [usize; 2],
+    pub tcp_link_offset: Isometry3,
+    pub tcp: Isometry3,
+    pub notes: Vec<String>,
+}
+
+/// Every link's pose at drive value `q`, the palm (link 0) at `base`; `joints` parents first.
+pub fn chain_poses(links: usize, joints: &[GripperJoint], base: Isometry3, q: Real) -> Vec<Isometry3> {
+    let mut poses = vec![Isometry3::identity(); links];
+    poses[0] = base;
+    for j in joints {
+        poses[j.child] = poses[j.parent] * j.origin * j.motion(j.coupling.0 * q + j.coupling.1);
+    }
+    poses
 }
 
 /// A gripper ready to simulate: rigid links in a tree, with every moving joint coupled to one
@@ -95,6 +163,14 @@ pub struct GripperModel {
     pub fingers: [usize; 2],
     /// The grasp frame (TCP) in the palm frame.
     pub tcp: Isometry3,
+    /// The TCP link's pose in the palm frame (the manifest's `tcp_xyz` and axes are in it).
+    pub tcp_link_offset: Isometry3,
+    /// Grip force per finger at the pads, N: the manifest's `force_limit`, or when it is silent
+    /// the drive joint's URDF effort through its lever.
+    pub grip_force: Real,
+    /// What loading had to say: skipped URDF elements, the arm cut away, a force taken from the
+    /// URDF's effort. Empty for a gripper that needed nothing.
+    pub notes: Vec<String>,
     /// `(drive value, width)` samples from closed to open, width increasing.
     width_table: Vec<(Real, Real)>,
 }
@@ -108,31 +184,45 @@ impl GripperModel {
         package_root: Option<&Path>,
     ) -> Result<GripperModel, GripperError> {
         let manifest = GripperManifest::load(manifest_path)?;
-        super::urdf_import::import(urdf_path, manifest, package_root)
+        super::urdf_import::import(urdf_path, manifest, manifest_path, package_root)
     }
 
+    /// Builds the model from its parts, checks the manifest against the geometry (`manifest_path`
+    /// names it in errors) and sets the motors' caps by the force rule.
     pub(super) fn assemble(
-        urdf_path: &Path,
+        parts: Parts,
         manifest: GripperManifest,
-        links: Vec<GripperLink>,
-        joints: Vec<GripperJoint>,
-        drive: usize,
-        fingers: [usize; 2],
-        tcp: Isometry3,
+        manifest_path: &Path,
     ) -> Result<GripperModel, GripperError> {
-        let mut g = GripperModel { manifest, links, joints, drive, fingers, tcp, width_table: Vec::new() };
-        g.width_table = g.sample_widths(urdf_path)?;
+        let Parts { links, joints, drive, fingers, tcp_link_offset, tcp, mut notes } = parts;
+        let mut g = GripperModel {
+            manifest,
+            links,
+            joints,
+            drive,
+            fingers,
+            tcp,
+            tcp_link_offset,
+            grip_force: 0.0,
+            notes: Vec::new(),
+            width_table: Vec::new(),
+        };
+        super::validate::check_geometry(&g, manifest_path)?;
+        g.width_table = g.sample_widths(manifest_path)?;
+        let (force, said) = super::force::grip_force(&g);
+        notes.extend(said);
+        g.grip_force = force;
+        let caps = super::force::motor_caps(&g, force);
+        for (j, cap) in g.joints.iter_mut().zip(caps) {
+            j.motor_cap = cap;
+        }
+        g.notes = notes;
         Ok(g)
     }
 
     /// Every link's pose in the grasp frame at drive value `q`.
     pub fn link_poses(&self, q: Real) -> Vec<Isometry3> {
-        let mut poses = vec![Isometry3::identity(); self.links.len()];
-        poses[0] = self.tcp.inverse();
-        for j in &self.joints {
-            poses[j.child] = poses[j.parent] * j.origin * j.motion(self.joint_value(j, q));
-        }
-        poses
+        chain_poses(self.links.len(), &self.joints, self.tcp.inverse(), q)
     }
 
     /// How far the fingers reach in front of the palm, m: the distance along the approach from
@@ -177,10 +267,14 @@ impl GripperModel {
     fn sample_widths(&self, path: &Path) -> Result<Vec<(Real, Real)>, GripperError> {
         let (qc, qo) = (self.manifest.closed_value, self.manifest.open_value);
         let n = 64;
-        let sep = |q: Real| {
+        let signed = |q: Real| {
             let p = self.link_poses(q);
-            (p[self.fingers[0]].translation.vector - p[self.fingers[1]].translation.vector).x.abs()
+            (p[self.fingers[0]].translation.vector - p[self.fingers[1]].translation.vector).x
         };
+        // Signed by the open side, so that finger origins that pass each other (Baxter's, the
+        // Panda of gym-ignition: both at the palm when closed) still give a growing separation.
+        let side = signed(qo).signum();
+        let sep = |q: Real| side * signed(q);
         let open = sep(qo);
         let mut table = Vec::with_capacity(n + 1);
         for i in 0..=n {

@@ -1,3 +1,4 @@
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -42,12 +43,17 @@ pub struct GripperManifest {
     pub closed_value: Real,
     /// Gap between the finger pads when fully open, m (range 0.01-0.3).
     pub max_width: Real,
-    /// Grip force per finger, N (range 1-1000). Caps the motors of prismatic finger joints;
-    /// revolute joints use their URDF `effort` (N·m), which the URDF sizes for this force.
-    pub force_limit: Real,
+    /// Grip force per finger at the pads, N (range 1-1000). It caps every finger motor: a
+    /// prismatic one directly, a revolute one through its lever to the pad. When absent the
+    /// drive joint's URDF `effort` is used (over its lever) and loading says so.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_limit: Option<Real>,
     /// The two fingertip links (one per side). A body touched by both (or their descendants)
     /// is between the fingers.
     pub finger_links: [String; 2],
+    /// How each derived value was found, by field (written by `grippers import`; not read).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub derivation: BTreeMap<String, String>,
 }
 
 impl GripperManifest {
@@ -60,15 +66,19 @@ impl GripperManifest {
         Ok(m)
     }
 
-    fn validate(&self, path: &Path) -> Result<(), GripperError> {
+    /// Checks each field on its own (ranges, finite, perpendicular axes); the URDF is checked
+    /// against it when the gripper is assembled.
+    pub fn validate(&self, path: &Path) -> Result<(), GripperError> {
         let bad = |field, value: String, reason: &str| {
             Err(GripperError::BadManifest { path: path.into(), field, value, reason: reason.into() })
         };
         if !(0.01..=0.3).contains(&self.max_width) {
             return bad("max_width", self.max_width.to_string(), "must be 0.01-0.3 m");
         }
-        if !(1.0..=1000.0).contains(&self.force_limit) {
-            return bad("force_limit", self.force_limit.to_string(), "must be 1-1000 N");
+        if let Some(f) = self.force_limit
+            && !(1.0..=1000.0).contains(&f)
+        {
+            return bad("force_limit", f.to_string(), "must be 1-1000 N");
         }
         if !(self.open_value.is_finite() && self.closed_value.is_finite()) || self.open_value == self.closed_value {
             return bad(

@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 use rapier3d::prelude::{MassProperties, SharedShape};
 use urdf_rs::{Geometry, JointType};
 
+use super::gripper_model::Parts;
+use super::urdf_source::UrdfSource;
 use super::{DEFAULT_DENSITY, GripperError, GripperJoint, GripperLink, GripperManifest, GripperModel, JointKind};
 use crate::math::{Isometry3, Point3, Real, Translation3, UnitQuaternion, Vector3, to_glam_pose, to_glam_vector};
 use crate::sim::collision_hull;
@@ -16,18 +18,132 @@ const CYLINDER_SIDES: usize = 24;
 struct Ctx<'a> {
     path: &'a Path,
     dir: PathBuf,
-    package_root: Option<&'a Path>,
+    packages: &'a Packages,
+    /// Each mesh URI met and the file it resolved to.
+    meshes: std::cell::RefCell<Vec<(String, PathBuf)>>,
 }
 
+/// Where `package://NAME/...` URIs point.
+#[derive(Clone, Debug, Default)]
+pub struct Packages {
+    /// Folders by package name (`--package NAME=DIR`): `package://NAME/sub` is `DIR/sub`.
+    pub named: Vec<(String, PathBuf)>,
+    /// A folder that holds packages: `root/NAME/sub`, else `root/sub`.
+    pub root: Option<PathBuf>,
+}
+
+/// A URDF's kinematic tree with every moving joint coupled to one drive joint.
+pub(super) struct Tree {
+    /// The bodies, palm first.
+    pub links: Vec<GripperLink>,
+    /// The moving joints, parents first, couplings resolved.
+    pub joints: Vec<GripperJoint>,
+    /// Index of the drive joint.
+    pub drive: usize,
+    /// Each URDF link's body and its pose in that body's frame.
+    pub placed: HashMap<String, (usize, Isometry3)>,
+    /// Each collision mesh URI and the file it resolved to, in order of first use.
+    pub meshes: Vec<(String, PathBuf)>,
+}
+
+/// Loads the URDF at `path` with `manifest` (read from `manifest_path`). An arm-plus-hand URDF
+/// is cut to the hand that holds the manifest's drive joint.
 pub(super) fn import(
     path: &Path,
     manifest: GripperManifest,
+    manifest_path: &Path,
     package_root: Option<&Path>,
 ) -> Result<GripperModel, GripperError> {
-    let text = std::fs::read_to_string(path).map_err(|source| GripperError::Io { path: path.into(), source })?;
-    let robot = urdf_rs::read_from_string(&text)
-        .map_err(|e| GripperError::Parse { path: path.into(), message: e.to_string() })?;
-    let ctx = Ctx { path, dir: path.parent().map(Path::to_path_buf).unwrap_or_default(), package_root };
+    let source = UrdfSource::read(path)?;
+    let mut notes = source.notes;
+    let robot = hand_holding(source.robot, &manifest.drive_joint, &mut notes);
+    let packages = Packages { named: Vec::new(), root: package_root.map(Path::to_path_buf) };
+    let t = tree(path, &robot, &packages, &manifest.drive_joint, "drive_joint")?;
+    let m = &manifest;
+    let link_of = |field: &'static str, name: &str| {
+        t.placed.get(name).cloned().ok_or_else(|| GripperError::BadManifest {
+            path: manifest_path.into(),
+            field,
+            value: name.into(),
+            reason: "no link of that name in the URDF".into(),
+        })
+    };
+    let (tcp_body, tcp_offset) = link_of("tcp_link", &m.tcp_link)?;
+    if tcp_body != 0 {
+        return Err(GripperError::BadManifest {
+            path: manifest_path.into(),
+            field: "tcp_link",
+            value: m.tcp_link.clone(),
+            reason: "must be the root link or fixed to it, not on a moving finger".into(),
+        });
+    }
+    let mut fingers = [0; 2];
+    for (k, name) in m.finger_links.iter().enumerate() {
+        let (body, _) = link_of("finger_links", name)?;
+        if body == 0 {
+            return Err(GripperError::BadManifest {
+                path: manifest_path.into(),
+                field: "finger_links",
+                value: name.clone(),
+                reason: "must be a moving link, not the palm".into(),
+            });
+        }
+        fingers[k] = body;
+    }
+    let x = Vector3::from(m.closing_axis).normalize();
+    let z = Vector3::from(m.approach_axis).normalize();
+    let rot = nalgebra::Rotation3::from_basis_unchecked(&[x, z.cross(&x), z]);
+    let local =
+        Isometry3::from_parts(Translation3::from(Vector3::from(m.tcp_xyz)), UnitQuaternion::from_rotation_matrix(&rot));
+    let parts = Parts {
+        links: t.links,
+        joints: t.joints,
+        drive: t.drive,
+        fingers,
+        tcp_link_offset: tcp_offset,
+        tcp: tcp_offset * local,
+        notes,
+    };
+    GripperModel::assemble(parts, manifest, manifest_path)
+}
+
+/// `robot` cut to the hand that holds joint `drive` when other joints move too (an arm), with
+/// a note; unchanged otherwise (and then any stray moving joint is refused by [`tree`]).
+fn hand_holding(robot: urdf_rs::Robot, drive: &str, notes: &mut Vec<String>) -> urdf_rs::Robot {
+    let Some(hand) = super::hand::hands(&robot).into_iter().find(|h| h.joints.iter().any(|j| j == drive)) else {
+        return robot;
+    };
+    let moving = robot.joints.iter().filter(|j| !matches!(j.joint_type, JointType::Fixed)).count();
+    if moving == hand.joints.len() {
+        return robot;
+    }
+    let cut = super::hand::hand_robot(&robot, &hand);
+    let kept = cut.joints.iter().filter(|j| !matches!(j.joint_type, JointType::Fixed)).count();
+    notes.push(format!(
+        "used the hand below link {} ({} of the URDF's {} links; {} moving joints above or beside it left out)",
+        hand.root,
+        cut.links.len(),
+        robot.links.len(),
+        moving - kept
+    ));
+    cut
+}
+
+/// The kinematic tree of `robot` (read from `path`) driven by joint `drive`; `drive_field` names
+/// where the drive's name came from in errors.
+pub(super) fn tree(
+    path: &Path,
+    robot: &urdf_rs::Robot,
+    packages: &Packages,
+    drive: &str,
+    drive_field: &'static str,
+) -> Result<Tree, GripperError> {
+    let ctx = Ctx {
+        path,
+        dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        packages,
+        meshes: Default::default(),
+    };
     let bad = |element: String, value: String, reason: &str| GripperError::BadElement {
         path: path.into(),
         element,
@@ -125,6 +241,7 @@ pub(super) fn import(
                 axis,
                 limits: [l.lower, l.upper],
                 effort: l.effort,
+                motor_cap: 0.0,
                 coupling: (1.0, 0.0),
             });
             raw_mimic.push(j.mimic.clone());
@@ -137,55 +254,21 @@ pub(super) fn import(
     let joints: Vec<GripperJoint> = order.iter().map(|&k| joints[k].clone()).collect();
     let raw_mimic: Vec<Option<urdf_rs::Mimic>> = order.iter().map(|&k| raw_mimic[k].clone()).collect();
 
-    let m = &manifest;
-    let joint_index = |name: &str| joints.iter().position(|j| j.name == name);
-    let drive = joint_index(&m.drive_joint).ok_or_else(|| GripperError::BadManifest {
+    let drive_index = joints.iter().position(|j| j.name == drive).ok_or_else(|| GripperError::BadManifest {
         path: path.into(),
-        field: "drive_joint",
-        value: m.drive_joint.clone(),
+        field: drive_field,
+        value: drive.into(),
         reason: "no prismatic or revolute joint of that name in the URDF".into(),
     })?;
-    let couplings = resolve_mimics(path, &joints, &raw_mimic, drive)?;
+    let couplings = resolve_mimics(path, &joints, &raw_mimic, drive_index)?;
     let mut joints = joints;
     for (j, c) in joints.iter_mut().zip(couplings) {
         j.coupling = c;
     }
-    let link_of = |field: &'static str, name: &str| {
-        placed.get(name).cloned().ok_or_else(|| GripperError::BadManifest {
-            path: path.into(),
-            field,
-            value: name.into(),
-            reason: "no link of that name in the URDF".into(),
-        })
-    };
-    let (tcp_body, tcp_offset) = link_of("tcp_link", &m.tcp_link)?;
-    if tcp_body != 0 {
-        return Err(GripperError::BadManifest {
-            path: path.into(),
-            field: "tcp_link",
-            value: m.tcp_link.clone(),
-            reason: "must be the root link or fixed to it, not on a moving finger".into(),
-        });
-    }
-    let mut fingers = [0; 2];
-    for (k, name) in m.finger_links.iter().enumerate() {
-        let (body, _) = link_of("finger_links", name)?;
-        if body == 0 {
-            return Err(GripperError::BadManifest {
-                path: path.into(),
-                field: "finger_links",
-                value: name.clone(),
-                reason: "must be a moving link, not the palm".into(),
-            });
-        }
-        fingers[k] = body;
-    }
-    let x = Vector3::from(m.closing_axis).normalize();
-    let z = Vector3::from(m.approach_axis).normalize();
-    let rot = nalgebra::Rotation3::from_basis_unchecked(&[x, z.cross(&x), z]);
-    let local =
-        Isometry3::from_parts(Translation3::from(Vector3::from(m.tcp_xyz)), UnitQuaternion::from_rotation_matrix(&rot));
-    GripperModel::assemble(path, manifest, links, joints, drive, fingers, tcp_offset * local)
+    let mut meshes = ctx.meshes.into_inner();
+    let mut seen = std::collections::HashSet::new();
+    meshes.retain(|(uri, _)| seen.insert(uri.clone()));
+    Ok(Tree { links, joints, drive: drive_index, placed, meshes })
 }
 
 fn empty_link(name: &str) -> GripperLink {
@@ -362,7 +445,8 @@ fn geometry_shape(ctx: &Ctx, link: &str, g: &Geometry) -> Result<SharedShape, Gr
                 filename: filename.clone(),
                 reason,
             };
-            let file = resolve_uri(filename, &ctx.dir, ctx.package_root).map_err(&mesh_err)?;
+            let file = resolve_uri(filename, &ctx.dir, ctx.packages).map_err(&mesh_err)?;
+            ctx.meshes.borrow_mut().push((filename.clone(), file.clone()));
             let pts = read_points(&file).map_err(|e| mesh_err(format!("{}: {e}", file.display())))?;
             let pts: Vec<Point3> = pts.iter().map(|p| Point3::new(p.x * s[0], p.y * s[1], p.z * s[2])).collect();
             hull(ctx, link, filename, &pts)?
@@ -380,23 +464,34 @@ fn hull(ctx: &Ctx, link: &str, what: &str, pts: &[Point3]) -> Result<SharedShape
     })
 }
 
-/// `package://NAME/rest` → `root/NAME/rest`, else `root/rest`; `file://` → absolute; other
-/// relative paths are relative to the URDF's folder. Never asks rospack.
-fn resolve_uri(uri: &str, urdf_dir: &Path, package_root: Option<&Path>) -> Result<PathBuf, String> {
+/// `package://NAME/sub`: a named package's folder, else `root/NAME/sub` or `root/sub`, else the
+/// folder above the URDF that is named NAME or holds `NAME/sub` (the ROS layout). `file://` is
+/// absolute, or relative to the URDF's folder; other paths are relative to it. Never asks rospack.
+fn resolve_uri(uri: &str, urdf_dir: &Path, packages: &Packages) -> Result<PathBuf, String> {
     if let Some(rest) = uri.strip_prefix("package://") {
         let (pkg, sub) = rest.split_once('/').ok_or("package:// URI has no path after the package name")?;
-        let root = package_root.unwrap_or(urdf_dir);
-        let tried = [root.join(pkg).join(sub), root.join(sub)];
+        let mut tried: Vec<PathBuf> =
+            packages.named.iter().filter(|(n, _)| n == pkg).map(|(_, d)| d.join(sub)).collect();
+        if let Some(root) = &packages.root {
+            tried.extend([root.join(pkg).join(sub), root.join(sub)]);
+        }
+        for above in urdf_dir.ancestors() {
+            if above.file_name().is_some_and(|n| n == pkg) {
+                tried.push(above.join(sub));
+            }
+            tried.push(above.join(pkg).join(sub));
+        }
         return tried.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
             format!(
-                "package {pkg:?} not found: tried {} and {} (pass the folder holding the package as package_root)",
-                tried[0].display(),
-                tried[1].display()
+                "package {pkg:?} not found in {} places, first {} (name its folder with --package {pkg}=DIR)",
+                tried.len(),
+                tried.first().map(|p| p.display().to_string()).unwrap_or_default()
             )
         });
     }
     if let Some(rest) = uri.strip_prefix("file://") {
-        return Ok(PathBuf::from(rest));
+        let p = urdf_dir.join(rest);
+        return if p.is_file() { Ok(p) } else { Err(format!("{} does not exist", p.display())) };
     }
     if let Some((scheme, _)) = uri.split_once("://") {
         return Err(format!("URI scheme {scheme}:// is not supported (use package://, file:// or a path)"));

@@ -191,8 +191,8 @@ impl GraspWorld {
                 JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
                 JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
             };
-            let (stiffness, damping) = gains(gripper, j);
-            let cap = motor_cap(gripper, j.kind, j.effort);
+            let (stiffness, damping) = gains(j);
+            let cap = j.motor_cap;
             let q0 = gripper.joint_value(j, q_open);
             let data = GenericJointBuilder::new(mask)
                 .local_frame1(to_glam_pose(&(j.origin * f2)))
@@ -464,7 +464,7 @@ impl GraspWorld {
     fn set_targets(&self, world: &mut PhysicsWorld, q: Real, dq: Real) {
         for (j, &h) in self.gripper.joints.iter().zip(&self.joints) {
             let axis = if j.kind == JointKind::Prismatic { JointAxis::LinX } else { JointAxis::AngX };
-            let (k, c) = gains(&self.gripper, j);
+            let (k, c) = gains(j);
             if let Some(joint) = world.impulse_joints.get_mut(h, false) {
                 let target = self.gripper.joint_value(j, q) as f32;
                 joint.data.set_motor(axis, target, (j.coupling.0 * dq) as f32, k as f32, c as f32);
@@ -547,27 +547,14 @@ pub(crate) fn back(pose: &Isometry3, d: Real) -> Isometry3 {
 
 /// Motor stiffness and damping of joint `j`: the force limit is reached at a position error of
 /// [`SATURATION`], damped by [`DAMPING_RATIO`].
-fn gains(g: &GripperModel, j: &crate::gripper::GripperJoint) -> (Real, Real) {
-    let k = cap_stiffness(g, j);
+fn gains(j: &crate::gripper::GripperJoint) -> (Real, Real) {
+    let k = j.motor_cap / SATURATION[(j.kind == JointKind::Revolute) as usize];
     (k, k * DAMPING_RATIO)
-}
-
-fn cap_stiffness(g: &GripperModel, j: &crate::gripper::GripperJoint) -> Real {
-    motor_cap(g, j.kind, j.effort) / SATURATION[(j.kind == JointKind::Revolute) as usize]
 }
 
 fn tilt_between(a: &UnitQuaternion, b: &UnitQuaternion) -> Real {
     let (za, zb) = (a * Vector3::z(), b * Vector3::z());
     za.dot(&zb).clamp(-1.0, 1.0).acos()
-}
-
-/// Prismatic finger motors are capped at the manifest's grip force; revolute ones at the URDF
-/// effort, which a linkage URDF sizes for that force at the pads.
-fn motor_cap(g: &GripperModel, kind: JointKind, effort: Real) -> Real {
-    match kind {
-        JointKind::Prismatic => g.manifest.force_limit,
-        JointKind::Revolute => effort,
-    }
 }
 
 /// Runs one grasp trial: plan to the pre-grasp pose, check for collisions, approach, close with
