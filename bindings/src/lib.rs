@@ -13,6 +13,7 @@ mod detach;
 mod env;
 mod error;
 mod geometry;
+mod gripper;
 mod label;
 mod objects;
 mod reconstruct;
@@ -45,6 +46,7 @@ fn constants(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("PICTURE_FINGER_DEPTH", sensing::PICTURE_FINGER_DEPTH)?;
     m.add("CLOUD_COLLISION_POINTS", r2s2r_env::sim::CLOUD_COLLISION_POINTS)?;
     m.add("MAX_OBJECTS", scenes.max_objects)?;
+    m.add("GRIPPER_PICTURE_SIZE", r2s2r_env::gripper::GRIPPER_PICTURE_SIZE)?;
     Ok(())
 }
 
@@ -54,6 +56,7 @@ fn _r2s2r(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     constants(m)?;
     geometry::register(m)?;
+    gripper::register(m)?;
     error::register(m)?;
     label::register(m)?;
     env::register(m)?;

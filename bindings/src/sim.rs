@@ -63,6 +63,24 @@ impl PyGripper {
         self.model.manifest.max_width
     }
 
+    /// Grip force per pad, N (the manifest's, or the URDF effort's when it is silent).
+    #[getter]
+    fn grip_force(&self) -> f64 {
+        self.model.grip_force
+    }
+
+    /// How far the fingers reach in front of the palm, m.
+    #[getter]
+    fn finger_depth(&self) -> f64 {
+        self.model.finger_depth()
+    }
+
+    /// What loading had to say: skipped URDF elements, the arm cut away, a force from the URDF.
+    #[getter]
+    fn notes(&self) -> Vec<String> {
+        self.model.notes.clone()
+    }
+
     /// The URDF file.
     #[getter]
     fn urdf(&self) -> PathBuf {

@@ -6,6 +6,7 @@ Stages, each a module mirroring a command-line verb:
 - ``r2s2r.scenes``: tabletop scenes: sample, rearrange, load.
 - ``r2s2r.sensing``: posed depth cameras with noise, instance masks, pictures.
 - ``r2s2r.sim``: grasp trials in rapier with URDF grippers and planner noise.
+- ``r2s2r.grippers``: plug in a new gripper: import a URDF, draw it, check it.
 - ``r2s2r.label``: grasp candidates labelled by noisy trials, one dataset per scene.
 - ``r2s2r.envs``: the Gymnasium envs; ``import r2s2r`` registers ``R2S2RGrasp`` (one grasp
   per episode) and ``R2S2RClutterRemoval`` (VGN/GIGA's clutter-removal protocol).
@@ -21,7 +22,7 @@ Errors arrive as ``ValueError`` (a bad argument), ``FileNotFoundError`` or
 
 import gymnasium as _gym
 
-from r2s2r import label, objects, reconstruct, scenes, sensing, shipped, sim
+from r2s2r import grippers, label, objects, reconstruct, scenes, sensing, shipped, sim
 from r2s2r._r2s2r import (
     LABEL_THRESHOLD,
     TABLE_ID,
@@ -60,6 +61,7 @@ __all__ = [
     "R2S2RError",
     "RetrievalSource",
     "__version__",
+    "grippers",
     "label",
     "objects",
     "reconstruct",

@@ -17,8 +17,11 @@ __all__ = [
     "CLOUD_COLLISION_POINTS",
     "CameraRig",
     "GraspConfig",
+    "GRIPPER_PICTURE_SIZE",
     "GraspEnvs",
     "Gripper",
+    "GripperCheck",
+    "GripperImport",
     "ImportSummary",
     "LABEL_THRESHOLD",
     "LABEL_TRIALS",
@@ -50,6 +53,7 @@ __all__ = [
     "bench_can_grasp",
     "bench_objects",
     "bench_sensing",
+    "check_gripper",
     "closing_extents",
     "describe_scene",
     "env_defaults",
@@ -57,6 +61,9 @@ __all__ = [
     "fused_cloud",
     "generate_objects",
     "generate_scenes",
+    "gripper_files",
+    "gripper_picture",
+    "import_gripper",
     "import_object",
     "label_scene",
     "label_trials",
@@ -102,6 +109,7 @@ PICTURE_SIZE: tuple[int, int]
 REPLICA_PICTURE_SIZE: tuple[int, int]
 PICTURE_FINGER_DEPTH: float
 CLOUD_COLLISION_POINTS: int
+GRIPPER_PICTURE_SIZE: int
 
 class _Value:
     """Common methods of the core's value classes (not a runtime class)."""
@@ -249,6 +257,12 @@ class Gripper:
     def manifest(self) -> str: ...
     @property
     def package_root(self) -> str | None: ...
+    @property
+    def grip_force(self) -> float: ...
+    @property
+    def finger_depth(self) -> float: ...
+    @property
+    def notes(self) -> list[str]: ...
     def __reduce__(self) -> tuple[Any, tuple[str, str, str | None]]: ...
     def simulate_grasp(
         self,
@@ -295,6 +309,30 @@ class ImportSummary(_Value):
     def replace(self, **fields: Any) -> ImportSummary: ...
 
 @final
+class GripperImport(_Value):
+    out: str
+    urdf: str
+    manifest: str
+    name: str
+    hand_root: str
+    drive_joint: str
+    max_width: float
+    force: float
+    finger_depth: float
+    tcp_xyz: list[float]
+    meshes: int
+    derivation: dict[str, str]
+    notes: list[str]
+    def replace(self, **fields: Any) -> GripperImport: ...
+
+@final
+class GripperCheck(_Value):
+    gripper: dict[str, Any]
+    reference: dict[str, Any]
+    scene: str
+    def replace(self, **fields: Any) -> GripperCheck: ...
+
+@final
 class SceneSummary(_Value):
     id: str
     source: dict[str, Any]
@@ -332,6 +370,27 @@ def import_object(
     friction: float | None = None,
     cache_dir: _Path | None = None,
 ) -> ImportSummary: ...
+
+# grippers
+
+def import_gripper(
+    urdf: _Path,
+    out: _Path,
+    root: str | None = None,
+    packages: dict[str, _Path] | None = None,
+    name: str | None = None,
+    tcp_xyz: Sequence[float] | None = None,
+    approach_axis: Sequence[float] | None = None,
+    closing_axis: Sequence[float] | None = None,
+    open_value: float | None = None,
+    closed_value: float | None = None,
+    max_width: float | None = None,
+    force: float | None = None,
+    finger_links: Sequence[str] | None = None,
+) -> GripperImport: ...
+def gripper_picture(gripper: Gripper, out: _Path, size: int = ...) -> None: ...
+def check_gripper(gripper: Gripper, references: Sequence[Gripper], scene: _Path, seed: int = 0) -> GripperCheck: ...
+def gripper_files(path: _Path) -> tuple[str, str]: ...
 
 # scenes
 def generate_scenes(

@@ -1,7 +1,8 @@
 """Grasp trials in rapier: plan, approach, close with force-limited motors, lift, judge.
 
-A gripper is a folder with one ``*.urdf`` and a ``manifest.json`` (the shipped ones are in
-``r2s2r.shipped.grippers()``), loaded as a :class:`Gripper`.
+A gripper is a folder with one ``*.urdf`` and a ``manifest.json``, or a URDF file with the
+manifest beside it (the shipped ones are in ``r2s2r.shipped.grippers()``; ``r2s2r.grippers``
+imports new ones), loaded as a :class:`Gripper`.
 
 Failure reasons (``outcome["failure_reason"]``):
 
@@ -26,23 +27,21 @@ from r2s2r._r2s2r import CLOUD_COLLISION_POINTS, GraspConfig, Gripper
 
 
 def gripper_folder(gripper: str | os.PathLike) -> Path:
-    """The folder of a gripper: a folder path, else a shipped gripper's name (or one under
-    ``$R2S2R_GRIPPERS``)."""
-    folder = Path(gripper)
-    return folder if folder.is_dir() else shipped.grippers() / str(gripper)
+    """The folder or URDF file of a gripper: a path that exists, else a shipped gripper's name (or
+    one under ``$R2S2R_GRIPPERS``)."""
+    path = Path(gripper)
+    return path if path.exists() else shipped.grippers() / str(gripper)
 
 
 def gripper_files(gripper: str | os.PathLike) -> tuple[str, str, str]:
-    """(urdf, manifest, package_root) of a shipped gripper name or of a gripper folder."""
-    folder = gripper_folder(gripper)
-    urdfs = sorted(folder.glob("*.urdf"))
-    if not urdfs:
-        raise FileNotFoundError(f"gripper {gripper!r}: no *.urdf in {folder}")
-    return os.fspath(urdfs[0]), os.fspath(folder / "manifest.json"), os.fspath(folder)
+    """(urdf, manifest, package_root) of a shipped gripper name, a gripper folder (exactly one
+    ``*.urdf``) or a URDF file with ``manifest.json`` beside it."""
+    urdf, manifest = _r2s2r.gripper_files(os.fspath(gripper_folder(gripper)))
+    return os.fspath(urdf), os.fspath(manifest), os.fspath(Path(urdf).parent)
 
 
 def load_gripper(gripper: str | os.PathLike | Gripper) -> Gripper:
-    """A :class:`Gripper` from a shipped name or a folder with one URDF and a ``manifest.json``."""
+    """A :class:`Gripper` from a shipped name, a gripper folder or a URDF file (see :func:`gripper_files`)."""
     if isinstance(gripper, Gripper):
         return gripper
     return Gripper(*gripper_files(gripper))

@@ -3,6 +3,10 @@
 //! bindings and any other front end call these and only convert.
 
 pub use self::error::StageError;
+pub use self::gripper::{
+    CHECK_CANDIDATES, GripperCheck, GripperFigures, GripperImport, check_gripper, gripper_figures, import_gripper,
+    nearest_reference,
+};
 pub use self::label::{LabelReport, WorkerWorlds, label_file};
 pub use self::objects::{CategoryCount, ImportSummary, import_object_file, import_params, write_object_set};
 pub use self::observe::{ObserveReport, observe_file};
@@ -13,6 +17,7 @@ pub use self::reconstruct::{
 pub use self::scenes::{ObjectSummary, SceneSummary, describe_scene_file, generate_scene_dir, rearrange_scene_dir};
 
 mod error;
+mod gripper;
 mod label;
 mod objects;
 mod observe;

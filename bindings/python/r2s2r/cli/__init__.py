@@ -14,7 +14,7 @@ import argparse
 import sys
 from importlib.metadata import entry_points
 
-from r2s2r.cli import bench, label, objects, observe, reconstruct, scenes
+from r2s2r.cli import bench, grippers, label, objects, observe, reconstruct, scenes
 
 #: Verbs of this package, in the order ``--help`` lists them.
 VERBS = {
@@ -22,6 +22,7 @@ VERBS = {
     "scenes": scenes,
     "observe": observe,
     "label": label,
+    "grippers": grippers,
     "reconstruct": reconstruct,
     "bench": bench,
 }
