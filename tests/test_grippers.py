@@ -8,6 +8,7 @@ import shutil
 import subprocess
 import sys
 
+import gymnasium as gym
 import pytest
 from r2s2r import grippers, shipped
 from r2s2r.sim import load_gripper
@@ -58,6 +59,12 @@ def test_an_arm_plus_hand_urdf_imports_shows_and_loads_as_its_hand(tmp_path):
     assert g.name == "toy_arm" and abs(g.grip_force - 30.0) < 1e-12
     # The URDF file works where its folder does.
     assert load_gripper(g.urdf).max_width == g.max_width
+    # It loads wherever a gripper name does: the env takes the folder.
+    env = gym.make("R2S2RGrasp", gripper=str(out))
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(env.action_space.sample())
+    assert "is_success" in info
+    env.close()
     png = tmp_path / "toy.png"
     r = cli("grippers", "show", str(out), "--out", str(png), "--size", "240")
     assert r.returncode == 0, r.stderr

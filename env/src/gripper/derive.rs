@@ -352,11 +352,7 @@ pub fn derive_manifest(
 }
 
 fn assemble(path: &Path, t: &Tree, m: &GripperManifest, fingers: [usize; 2]) -> Result<GripperModel, GripperError> {
-    let x = Vector3::from(m.closing_axis).normalize();
-    let z = Vector3::from(m.approach_axis).normalize();
-    let rot = nalgebra::Rotation3::from_basis_unchecked(&[x, z.cross(&x), z]);
-    let tcp =
-        Isometry3::from_parts(Translation3::from(Vector3::from(m.tcp_xyz)), UnitQuaternion::from_rotation_matrix(&rot));
+    let tcp = m.grasp_frame();
     let parts = Parts {
         links: t.links.clone(),
         joints: t.joints.clone(),

@@ -10,12 +10,6 @@ use crate::math::{Point3, Real, Vector3};
 /// within 5 mm of its pad (a distal knuckle) still needs some torque to hold the pad's angle.
 pub const MIN_LEVER: Real = 0.005;
 
-/// How many times its grip torque a distal finger joint (one not on the palm) may exert. In a
-/// URDF tree a distal joint stands in for the closed linkage that keeps the pad's angle; capped
-/// at the grip torque it gives way under the very contact it must resist (pybullet-grasper's
-/// Robotiq then slipped 43 % of the standard can grasps against 24 % for the shipped one).
-pub const LINKAGE_HOLD: Real = 1.0;
-
 /// The lever of each joint, m (1 for prismatic ones): the distance from its axis to the contact
 /// point on its side's pad, measured half open.
 pub fn levers(g: &GripperModel) -> Vec<Real> {
@@ -75,15 +69,9 @@ pub(super) fn grip_force(g: &GripperModel) -> (Real, Vec<String>) {
     (force, vec![note + "; set force_limit in the manifest to choose it"])
 }
 
-/// Each joint's motor cap for grip force `force`: N for prismatic joints, N·m for revolute ones;
-/// distal revolute joints [`LINKAGE_HOLD`] times theirs.
+/// Each joint's motor cap for grip force `force`: N for prismatic joints, N·m for revolute ones.
+/// (Four times the torque on distal joints, tried as a stand-in for the closed linkage, made
+/// pybullet-grasper's Robotiq slip more: 0.44 of the standard cans lifted against 0.57.)
 pub(super) fn motor_caps(g: &GripperModel, force: Real) -> Vec<Real> {
-    levers(g)
-        .into_iter()
-        .zip(&g.joints)
-        .map(|(r, j)| {
-            let hold = if j.parent != 0 && j.kind == JointKind::Revolute { LINKAGE_HOLD } else { 1.0 };
-            hold * force * r
-        })
-        .collect()
+    levers(g).into_iter().map(|r| force * r).collect()
 }

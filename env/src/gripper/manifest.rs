@@ -4,7 +4,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::GripperError;
-use crate::math::Real;
+use crate::math::{Isometry3, Real, Translation3, UnitQuaternion, Vector3};
 
 /// What a URDF does not say about a gripper: where its TCP is, which joint drives it and how
 /// far, how hard it squeezes, and which links are the fingers.
@@ -64,6 +64,18 @@ impl GripperManifest {
             .map_err(|e| GripperError::Manifest { path: path.into(), message: e.to_string() })?;
         m.validate(path)?;
         Ok(m)
+    }
+
+    /// The grasp frame in `tcp_link`'s frame: origin at `tcp_xyz`, x along `closing_axis`,
+    /// z along `approach_axis`.
+    pub fn grasp_frame(&self) -> Isometry3 {
+        let x = Vector3::from(self.closing_axis).normalize();
+        let z = Vector3::from(self.approach_axis).normalize();
+        let rot = nalgebra::Rotation3::from_basis_unchecked(&[x, z.cross(&x), z]);
+        Isometry3::from_parts(
+            Translation3::from(Vector3::from(self.tcp_xyz)),
+            UnitQuaternion::from_rotation_matrix(&rot),
+        )
     }
 
     /// Checks each field on its own (ranges, finite, perpendicular axes); the URDF is checked

@@ -90,11 +90,7 @@ pub(super) fn import(
         }
         fingers[k] = body;
     }
-    let x = Vector3::from(m.closing_axis).normalize();
-    let z = Vector3::from(m.approach_axis).normalize();
-    let rot = nalgebra::Rotation3::from_basis_unchecked(&[x, z.cross(&x), z]);
-    let local =
-        Isometry3::from_parts(Translation3::from(Vector3::from(m.tcp_xyz)), UnitQuaternion::from_rotation_matrix(&rot));
+    let local = m.grasp_frame();
     let parts = Parts {
         links: t.links,
         joints: t.joints,
