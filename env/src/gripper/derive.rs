@@ -9,7 +9,7 @@ use super::hand::{Hand, find_hand, hand_robot};
 use super::measure::{Pads, centroid, link_points};
 use super::urdf_import::{Packages, Tree, tree};
 use super::urdf_source::UrdfSource;
-use super::{GripperError, GripperManifest, GripperModel, JointKind};
+use super::{GripperError, GripperManifest, GripperModel};
 use crate::math::{Isometry3, Point3, Real, Translation3, UnitQuaternion, Vector3};
 
 /// An axis within this angle of one of the palm frame's axes is taken to be that axis, rad:
@@ -317,24 +317,16 @@ pub fn derive_manifest(
             f
         }
         None => {
-            let lever = super::levers(&model)[model.drive];
-            let raw = drive.effort / lever;
+            let (raw, from) = super::effort_force(&model);
             let (lo, hi) = PLAUSIBLE_GRIP_FORCE;
-            let unit = if drive.kind == JointKind::Prismatic { "N" } else { "N·m" };
-            let via =
-                if drive.kind == JointKind::Revolute { format!(" over its {lever:.4} m lever") } else { String::new() };
             if (lo..=hi).contains(&raw) {
-                how.insert(
-                    "force_limit".into(),
-                    format!("joint {}'s URDF effort {} {unit}{via}", drive.name, drive.effort),
-                );
+                how.insert("force_limit".into(), from);
                 raw
             } else {
                 how.insert(
                     "force_limit".into(),
                     format!(
-                        "joint {}'s URDF effort {} {unit}{via} gives {raw:.0} N, outside a real gripper's {lo}-{hi} N: the default {DEFAULT_GRIP_FORCE} N (set --force)",
-                        drive.name, drive.effort
+                        "{from} gives {raw:.0} N, outside a real gripper's {lo}-{hi} N: the default {DEFAULT_GRIP_FORCE} N (set --force)"
                     ),
                 );
                 DEFAULT_GRIP_FORCE

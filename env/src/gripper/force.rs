@@ -46,23 +46,27 @@ pub fn levers(g: &GripperModel) -> Vec<Real> {
         .collect()
 }
 
+/// The grip force per pad that the drive joint's URDF effort gives, N, and how it was converted
+/// (`joint J's URDF effort E N·m over its L m lever`).
+pub fn effort_force(g: &GripperModel) -> (Real, String) {
+    let j = &g.joints[g.drive];
+    let lever = levers(g)[g.drive];
+    let mut how = format!("joint {}'s URDF effort {} ", j.name, j.effort);
+    match j.kind {
+        JointKind::Prismatic => how += "N",
+        JointKind::Revolute => how += &format!("N·m over its {lever:.4} m lever"),
+    }
+    (j.effort / lever, how)
+}
+
 /// The grip force per pad, N, and what was said about where it came from.
 pub(super) fn grip_force(g: &GripperModel) -> (Real, Vec<String>) {
     if let Some(f) = g.manifest.force_limit {
         return (f, Vec::new());
     }
-    let j = &g.joints[g.drive];
-    let lever = levers(g)[g.drive];
-    let raw = j.effort / lever;
+    let (raw, how) = effort_force(g);
     let force = raw.clamp(1.0, 1000.0);
-    let unit = if j.kind == JointKind::Prismatic { "N" } else { "N·m" };
-    let mut note = format!(
-        "the manifest gives no force_limit: grip force {force:.1} N from joint {}'s URDF effort {} {unit}",
-        j.name, j.effort
-    );
-    if j.kind == JointKind::Revolute {
-        note += &format!(" over its {lever:.4} m lever");
-    }
+    let mut note = format!("the manifest gives no force_limit: grip force {force:.1} N from {how}");
     if force != raw {
         note += &format!(" (clamped from {raw:.1} N to 1-1000 N)");
     }

@@ -58,6 +58,11 @@ pub struct GripperJoint {
 }
 
 impl GripperJoint {
+    /// This joint's value when the drive joint is at `q` (its coupling applied).
+    pub fn value(&self, q: Real) -> Real {
+        self.coupling.0 * q + self.coupling.1
+    }
+
     /// The child's pose relative to the joint frame at joint value `q`.
     pub fn motion(&self, q: Real) -> Isometry3 {
         match self.kind {
@@ -130,7 +135,7 @@ pub fn chain_poses(links: usize, joints: &[GripperJoint], base: Isometry3, q: Re
     let mut poses = vec![Isometry3::identity(); links];
     poses[0] = base;
     for j in joints {
-        poses[j.child] = poses[j.parent] * j.origin * j.motion(j.coupling.0 * q + j.coupling.1);
+        poses[j.child] = poses[j.parent] * j.origin * j.motion(j.value(q));
     }
     poses
 }
@@ -194,7 +199,7 @@ impl GripperModel {
         manifest: GripperManifest,
         manifest_path: &Path,
     ) -> Result<GripperModel, GripperError> {
-        let Parts { links, joints, drive, fingers, tcp_link_offset, tcp, mut notes } = parts;
+        let Parts { links, joints, drive, fingers, tcp_link_offset, tcp, notes } = parts;
         let mut g = GripperModel {
             manifest,
             links,
@@ -204,19 +209,18 @@ impl GripperModel {
             tcp,
             tcp_link_offset,
             grip_force: 0.0,
-            notes: Vec::new(),
+            notes,
             width_table: Vec::new(),
         };
         super::validate::check_geometry(&g, manifest_path)?;
         g.width_table = g.sample_widths(manifest_path)?;
         let (force, said) = super::force::grip_force(&g);
-        notes.extend(said);
+        g.notes.extend(said);
         g.grip_force = force;
         let caps = super::force::motor_caps(&g, force);
         for (j, cap) in g.joints.iter_mut().zip(caps) {
             j.motor_cap = cap;
         }
-        g.notes = notes;
         Ok(g)
     }
 
@@ -240,7 +244,7 @@ impl GripperModel {
 
     /// The value of joint `j` when the drive joint is at `q`.
     pub fn joint_value(&self, j: &GripperJoint, q: Real) -> Real {
-        j.coupling.0 * q + j.coupling.1
+        j.value(q)
     }
 
     /// Drive value for an opening of `width` m, clamped to `[0, max_width]`.

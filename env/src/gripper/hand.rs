@@ -25,7 +25,8 @@ pub struct Hand {
     pub coupled: Option<(String, f64)>,
 }
 
-fn moves(t: &JointType) -> bool {
+/// Whether a joint of type `t` moves (prismatic, revolute or continuous).
+pub(super) fn moves(t: &JointType) -> bool {
     matches!(t, JointType::Prismatic | JointType::Revolute | JointType::Continuous)
 }
 

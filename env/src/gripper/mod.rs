@@ -13,7 +13,7 @@ pub use self::derive::{
     AXIS_SNAP, DEFAULT_GRIP_FORCE, Derived, ManifestOverrides, PLAUSIBLE_GRIP_FORCE, TCP_TIP_INSET, derive_manifest,
 };
 pub use self::error::GripperError;
-pub use self::force::{MIN_LEVER, levers};
+pub use self::force::{MIN_LEVER, effort_force, levers};
 pub use self::gripper_model::{
     DEFAULT_DENSITY, GripperJoint, GripperLink, GripperModel, JointKind, chain_poses, gripper_files,
 };

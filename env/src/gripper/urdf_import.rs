@@ -109,12 +109,12 @@ fn hand_holding(robot: urdf_rs::Robot, drive: &str, notes: &mut Vec<String>) -> 
     let Some(hand) = super::hand::hands(&robot).into_iter().find(|h| h.joints.iter().any(|j| j == drive)) else {
         return robot;
     };
-    let moving = robot.joints.iter().filter(|j| !matches!(j.joint_type, JointType::Fixed)).count();
+    let moving = robot.joints.iter().filter(|j| super::hand::moves(&j.joint_type)).count();
     if moving == hand.joints.len() {
         return robot;
     }
     let cut = super::hand::hand_robot(&robot, &hand);
-    let kept = cut.joints.iter().filter(|j| !matches!(j.joint_type, JointType::Fixed)).count();
+    let kept = cut.joints.iter().filter(|j| super::hand::moves(&j.joint_type)).count();
     notes.push(format!(
         "used the hand below link {} ({} of the URDF's {} links; {} moving joints above or beside it left out)",
         hand.root,

@@ -77,11 +77,11 @@ pub fn import_gripper(
         let base = file.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "mesh".into());
         let base: String =
             base.chars().map(|c| if c.is_ascii_alphanumeric() || ".-_".contains(c) { c } else { '_' }).collect();
-        let name = if copies.iter().any(|(_, n)| *n == base) { format!("{}_{base}", copies.len()) } else { base };
         if let Some((_, n)) = copies.iter().find(|(f, _)| f == file) {
             names.insert(uri.clone(), n.clone());
             continue;
         }
+        let name = if copies.iter().any(|(_, n)| *n == base) { format!("{}_{base}", copies.len()) } else { base };
         names.insert(uri.clone(), name.clone());
         copies.push((file.clone(), name));
     }
@@ -233,29 +233,55 @@ fn can_grasps(g: &GripperModel, sides: &[Real]) -> Vec<Grasp> {
     out
 }
 
+/// The settled scenes of the standard trials, built once for every gripper checked: each can
+/// size alone (side grasps from 4 azimuths) and in the ring (from the free corridor), and the
+/// scene to label.
+struct StandardScenes {
+    /// `(can size index, scene, side-grasp azimuths in degrees)`.
+    cans: Vec<(usize, Scene, &'static [Real])>,
+    /// The scene of the labelling run.
+    label: Scene,
+}
+
+impl StandardScenes {
+    fn build(label: &Path) -> Result<StandardScenes, StageError> {
+        let mut cans = Vec::new();
+        for (k, &radius) in CAN_RADII.iter().enumerate() {
+            for (ring, sides) in [(false, &[0.0, 90.0, 180.0, 270.0][..]), (true, &[0.0][..])] {
+                cans.push((k, can_scene(radius, ring)?, sides));
+            }
+        }
+        Ok(StandardScenes { cans, label: load_scene(label)? })
+    }
+}
+
 /// Runs the standard can grasps and a labelling run of [`CHECK_CANDIDATES`] on `scene` for
 /// `gripper`; `seed` fixes both.
 pub fn gripper_figures(gripper: &GripperModel, scene: &Path, seed: u64) -> Result<GripperFigures, StageError> {
+    figures(gripper, &StandardScenes::build(scene)?, scene, seed)
+}
+
+fn figures(
+    gripper: &GripperModel,
+    standard: &StandardScenes,
+    scene: &Path,
+    seed: u64,
+) -> Result<GripperFigures, StageError> {
     let config = GraspConfig::default();
-    let (mut lifted, mut trials) = (0, 0);
     let mut can_outcomes: BTreeMap<String, usize> = BTreeMap::new();
-    for (k, &radius) in CAN_RADII.iter().enumerate() {
-        for (ring, sides) in [(false, &[0.0, 90.0, 180.0, 270.0][..]), (true, &[0.0][..])] {
-            let s = can_scene(radius, ring)?;
-            let grasps = can_grasps(gripper, sides);
-            let tasks: Vec<(Grasp, usize, u64)> =
-                grasps.iter().flat_map(|g| (0..CAN_SEEDS).map(move |r| (*g, 0, seed + 100 * k as u64 + r))).collect();
-            let outcomes = simulate_grasps(&s, gripper, &config, &tasks)?;
-            lifted += outcomes.iter().filter(|o| o.is_success).count();
-            for o in &outcomes {
-                *can_outcomes.entry(o.failure_reason.map_or("success", |r| r.name()).into()).or_default() += 1;
-            }
-            trials += outcomes.len();
+    for (k, s, sides) in &standard.cans {
+        let tasks: Vec<(Grasp, usize, u64)> = can_grasps(gripper, sides)
+            .iter()
+            .flat_map(|g| (0..CAN_SEEDS).map(move |r| (*g, 0, seed + 100 * *k as u64 + r)))
+            .collect();
+        for o in simulate_grasps(s, gripper, &config, &tasks)? {
+            *can_outcomes.entry(o.failure_reason.map_or("success", |r| r.name()).into()).or_default() += 1;
         }
     }
-    let scene_data = load_scene(scene)?;
+    let trials: usize = can_outcomes.values().sum();
+    let lifted = can_outcomes.get("success").copied().unwrap_or(0);
     let label_config = LabelConfig { candidates: CHECK_CANDIDATES, ..LabelConfig::default() };
-    let data = label_scene(&scene_data, gripper, &label_config, seed, None, &mut |_| RunControl::Continue)?;
+    let data = label_scene(&standard.label, gripper, &label_config, seed, None, &mut |_| RunControl::Continue)?;
     let report = super::LabelReport::new(&data, &label_config, scene, 0.0);
     Ok(GripperFigures {
         name: gripper.manifest.name.clone(),
@@ -292,9 +318,10 @@ pub fn check_gripper(
         value: "[]".into(),
         reason: "no shipped gripper to compare with".into(),
     })?;
+    let standard = StandardScenes::build(scene)?;
     Ok(GripperCheck {
-        gripper: gripper_figures(gripper, scene, seed)?,
-        reference: gripper_figures(&references[k], scene, seed)?,
+        gripper: figures(gripper, &standard, scene, seed)?,
+        reference: figures(&references[k], &standard, scene, seed)?,
         scene: scene.display().to_string(),
     })
 }
