@@ -8,16 +8,15 @@ use numpy::{IntoPyArray, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use r2s2r_env::env::{
-    ClutterParams, DEFAULT_GRIPPER, DEFAULT_RENDER_SIZE, DEFAULT_SCENES, DEFAULT_SPLIT, EnvInfo, EnvObservation,
-    EnvParams, EpisodeLog, GraspEnv, ObsMode, ObsParams, PROTOCOL_VERSION, ResetOptions, SceneSet, StepResult,
-    Workspace, replay_many, reset_many, step_many,
+    DEFAULT_RENDER_SIZE, EnvInfo, EnvObservation, EnvSettings, EpisodeLog, GraspEnv, ObsMode, PROTOCOL_VERSION,
+    ResetOptions, SceneSet, StepResult, Workspace, encode_grasp, replay_many, reset_many, step_many,
 };
-use r2s2r_env::sensing::{CameraRig, NoiseModel};
-use r2s2r_env::sim::{Grasp, GraspConfig};
+use r2s2r_env::sim::Grasp;
 
 use crate::detach::run;
 use crate::error::Error;
 use crate::sim::{PyGraspConfig, PyGripper};
+use crate::values::py_of;
 
 /// A batch of grasp envs over one scene set, sharing scenes, gripper and caches.
 #[pyclass(module = "r2s2r._r2s2r", name = "GraspEnvs")]
@@ -56,16 +55,7 @@ impl PyGraspEnvs {
             ObsMode::Depth => {
                 d.set_item("depth", array(py, &[m, k, h, w], take(|o| &o.depth))?)?;
                 d.set_item("segmentation", array(py, &[m, k, h, w], seg)?)?;
-                let intr: Vec<f32> = e
-                    .cameras()
-                    .iter()
-                    .flat_map(|c| c.intrinsics.matrix().into_iter().flatten().map(|x| x as f32))
-                    .collect();
-                let extr: Vec<f32> = e
-                    .cameras()
-                    .iter()
-                    .flat_map(|c| c.extrinsic_matrix().into_iter().flatten().map(|x| x as f32))
-                    .collect();
+                let (intr, extr) = e.camera_matrices();
                 d.set_item("intrinsics", array(py, &[m, k, 3, 3], intr.repeat(m))?)?;
                 d.set_item("extrinsics", array(py, &[m, k, 4, 4], extr.repeat(m))?)?;
             }
@@ -169,36 +159,29 @@ fn log_dict<'py>(py: Python<'py>, log: &EpisodeLog) -> PyResult<Bound<'py, PyDic
 ///     tsdf_resolution, workspace, clutter, max_attempts, max_failures, render_size.
 #[pyfunction]
 pub fn env_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let p = EnvParams::default();
-    let o = &p.obs;
-    // The Python arguments describe a ring by its count, radius and height; the other rigs
-    // cannot be read back into those three numbers.
-    let CameraRig::Ring { count, radius, height } = o.rig else {
-        return Err(Error::Panic(format!("the default rig {:?} is not a ring", o.rig)).into());
-    };
-    let clutter = ClutterParams::default();
+    let s = EnvSettings::default();
     let d = PyDict::new(py);
-    d.set_item("scenes", DEFAULT_SCENES)?;
-    d.set_item("split", DEFAULT_SPLIT)?;
-    d.set_item("gripper", DEFAULT_GRIPPER)?;
-    d.set_item("variant", p.variant.name())?;
-    d.set_item("target", p.target.name())?;
-    d.set_item("obs_mode", o.mode.name())?;
-    d.set_item("cameras", "ring")?;
-    d.set_item("num_cameras", count)?;
-    d.set_item("camera_radius", radius)?;
-    d.set_item("camera_height", height)?;
-    d.set_item("image_size", (o.intrinsics.width, o.intrinsics.height))?;
-    d.set_item("noise", o.noise.name())?;
-    d.set_item("noise_level", o.level)?;
-    d.set_item("planner_noise", p.grasp.planner.noise_scale)?;
-    d.set_item("points", o.points)?;
-    d.set_item("tsdf_resolution", o.tsdf_resolution)?;
-    let w = &p.workspace;
-    d.set_item("workspace", (w.min[0], w.min[1], w.min[2], w.max[0], w.max[1], w.max[2]))?;
-    d.set_item("clutter", p.clutter.is_some())?;
-    d.set_item("max_attempts", clutter.max_attempts)?;
-    d.set_item("max_failures", clutter.max_consecutive_failures)?;
+    d.set_item("scenes", &s.scenes)?;
+    d.set_item("split", &s.split)?;
+    d.set_item("gripper", &s.gripper)?;
+    d.set_item("variant", &s.variant)?;
+    d.set_item("target", &s.target)?;
+    d.set_item("obs_mode", &s.obs_mode)?;
+    d.set_item("cameras", &s.cameras)?;
+    d.set_item("num_cameras", s.num_cameras)?;
+    d.set_item("camera_radius", s.camera_radius)?;
+    d.set_item("camera_height", s.camera_height)?;
+    d.set_item("image_size", (s.image_size[0], s.image_size[1]))?;
+    d.set_item("noise", &s.noise)?;
+    d.set_item("noise_level", s.noise_level)?;
+    d.set_item("planner_noise", s.planner_noise)?;
+    d.set_item("points", s.points)?;
+    d.set_item("tsdf_resolution", s.tsdf_resolution)?;
+    let w = s.workspace;
+    d.set_item("workspace", (w[0], w[1], w[2], w[3], w[4], w[5]))?;
+    d.set_item("clutter", s.clutter)?;
+    d.set_item("max_attempts", s.max_attempts)?;
+    d.set_item("max_failures", s.max_failures)?;
     d.set_item("render_size", (DEFAULT_RENDER_SIZE[0], DEFAULT_RENDER_SIZE[1]))?;
     Ok(d)
 }
@@ -258,33 +241,35 @@ impl PyGraspEnvs {
         workspace: Option<Vec<f64>>,
         grasp_config: PyRef<'_, PyGraspConfig>,
     ) -> PyResult<Self> {
-        let mut grasp: GraspConfig = grasp_config.0.clone();
-        grasp.planner.noise_scale = planner_noise;
         let workspace = match workspace.as_deref() {
-            None => Workspace::default(),
-            Some(&[a, b, c, d, e, f]) => Workspace { min: [a, b, c], max: [d, e, f] },
+            None => EnvSettings::default().workspace,
+            Some(&[a, b, c, d, e, f]) => [a, b, c, d, e, f],
             Some(v) => {
                 return Err(Error::Argument(format!("workspace: {v:?}: expected 6 numbers (min xyz, max xyz)")).into());
             }
         };
-        let rig = CameraRig::from_settings(rig, cameras, camera_radius, camera_height).map_err(Error::from)?;
-        let params = EnvParams {
-            variant: variant.parse().map_err(Error::from)?,
-            target: target.parse().map_err(Error::from)?,
-            obs: ObsParams {
-                mode: obs_mode.parse().map_err(Error::from)?,
-                rig,
-                intrinsics: ObsParams::intrinsics_of_size(image_width, image_height),
-                noise: noise.parse::<NoiseModel>().map_err(Error::from)?,
-                level: noise_level,
-                points,
-                tsdf_resolution,
-            },
-            grasp,
+        // Paths are resolved by the caller; the settings carry only the knobs here.
+        let settings = EnvSettings {
+            variant: variant.into(),
+            target: target.into(),
+            obs_mode: obs_mode.into(),
+            cameras: rig.into(),
+            num_cameras: cameras,
+            camera_radius,
+            camera_height,
+            image_size: [image_width, image_height],
+            noise: noise.into(),
+            noise_level,
+            planner_noise,
+            points,
+            tsdf_resolution,
             workspace,
-            clutter: clutter.then_some(ClutterParams { max_consecutive_failures: max_failures, max_attempts }),
-            ..EnvParams::default()
+            clutter,
+            max_attempts,
+            max_failures,
+            ..EnvSettings::default()
         };
+        let params = settings.params(grasp_config.0.clone()).map_err(Error::from)?;
         let model = (*gripper.model).clone();
         let envs = run(py, move || {
             let set = SceneSet::load(&scenes, &split, replica.as_deref())?;
@@ -299,28 +284,10 @@ impl PyGraspEnvs {
     ///     dict: num_envs, obs_mode, views, width, height, points, tsdf_resolution,
     ///     max_objects, max_width (m), workspace_min/max (m), scene_ids, split, gripper,
     ///     clutter, protocol_version.
-    fn spec<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let e = self.first();
-        let p = e.params();
-        let d = PyDict::new(py);
-        d.set_item("num_envs", self.envs.len())?;
-        d.set_item("obs_mode", p.obs.mode.name())?;
-        d.set_item("views", e.cameras().len())?;
-        d.set_item("width", p.obs.intrinsics.width)?;
-        d.set_item("height", p.obs.intrinsics.height)?;
-        d.set_item("points", p.obs.points)?;
-        d.set_item("tsdf_resolution", p.obs.tsdf_resolution)?;
-        d.set_item("max_objects", e.scene_set().max_objects())?;
-        d.set_item("max_width", e.gripper().manifest.max_width)?;
-        d.set_item("workspace_min", p.workspace.min.to_vec())?;
-        d.set_item("workspace_max", p.workspace.max.to_vec())?;
-        let ids: Vec<&str> = e.scene_set().scenes.iter().map(|s| s.id.as_str()).collect();
-        d.set_item("scene_ids", ids)?;
-        d.set_item("split", &e.scene_set().split)?;
-        d.set_item("gripper", &e.gripper().manifest.name)?;
-        d.set_item("clutter", p.clutter.is_some())?;
-        d.set_item("protocol_version", PROTOCOL_VERSION)?;
-        Ok(d)
+    fn spec(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let mut v = serde_json::to_value(self.first().spec()).map_err(|e| Error::Argument(format!("spec: {e}")))?;
+        v["num_envs"] = self.envs.len().into();
+        py_of(py, &v)
     }
 
     /// Resets the envs `indices` (each once, in increasing order) with `seeds` (one each);
@@ -436,8 +403,25 @@ impl PyGraspEnvs {
     }
 }
 
+/// The normalized action of a grasp in a workspace (min and max corners, m) with a gripper
+/// opening of `max_width` m: `pose` a row-major 4x4 matrix (16 floats), `width` m. What a client
+/// of a remote env computes locally from the env's spec.
+#[pyfunction]
+pub fn grasp_to_action(
+    pose: Vec<f64>,
+    width: f64,
+    workspace_min: [f64; 3],
+    workspace_max: [f64; 3],
+    max_width: f64,
+) -> PyResult<Vec<f64>> {
+    let g = Grasp::from_row_major(&pose, width).map_err(Error::from)?;
+    let ws = Workspace { min: workspace_min, max: workspace_max };
+    Ok(encode_grasp(&g, &ws, max_width).to_vec())
+}
+
 /// Adds the class and `env_defaults` to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGraspEnvs>()?;
+    m.add_function(wrap_pyfunction!(grasp_to_action, m)?)?;
     m.add_function(wrap_pyfunction!(env_defaults, m)?)
 }

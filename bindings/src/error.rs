@@ -10,6 +10,7 @@ use r2s2r_env::objects::ObjectError;
 use r2s2r_env::reconstruct::ReconstructError;
 use r2s2r_env::scene::SceneError;
 use r2s2r_env::sensing::SensingError;
+use r2s2r_env::serve::ServeError;
 use r2s2r_env::sim::SimError;
 use r2s2r_env::stage::StageError;
 
@@ -41,6 +42,8 @@ pub enum Error {
     Env(EnvError),
     /// An object or scene could not be reconstructed.
     Reconstruct(ReconstructError),
+    /// The env server could not start, or refused a request.
+    Serve(ServeError),
     /// A bad argument from Python.
     Argument(String),
     /// Rust panicked: a bug, reported rather than crashing the interpreter.
@@ -133,6 +136,7 @@ impl From<Error> for PyErr {
     fn from(e: Error) -> PyErr {
         match e {
             Error::Argument(m) => PyValueError::new_err(m),
+            Error::Serve(e) => PyValueError::new_err(e.to_string()),
             Error::Panic(m) => R2S2RError::new_err(format!("internal error (please report): {m}")),
             Error::Scene(SceneError::BadParameter { .. })
             | Error::Object(ObjectError::UnknownCategory(_) | ObjectError::UnknownUpAxis(_))
@@ -174,6 +178,7 @@ fn e_to_string(e: &Error) -> String {
         Error::Grasp(x) => x.to_string(),
         Error::Env(x) => x.to_string(),
         Error::Reconstruct(x) => x.to_string(),
+        Error::Serve(x) => x.to_string(),
         Error::Argument(x) | Error::Panic(x) => x.clone(),
     }
 }

@@ -19,6 +19,7 @@ mod objects;
 mod reconstruct;
 mod scenes;
 mod sensing;
+mod serve;
 mod sim;
 mod values;
 
@@ -65,5 +66,6 @@ fn _r2s2r(m: &Bound<'_, PyModule>) -> PyResult<()> {
     reconstruct::register(m)?;
     sensing::register(m)?;
     sim::register(m)?;
+    serve::register(m)?;
     Ok(())
 }

@@ -26,6 +26,8 @@ pub mod reconstruct;
 pub mod scene;
 pub mod seed;
 pub mod sensing;
+#[cfg(feature = "serve")]
+pub mod serve;
 pub mod sim;
 pub mod stage;
 mod union_find;

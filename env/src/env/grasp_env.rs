@@ -178,6 +178,42 @@ pub struct EnvInfo {
     pub attempts: usize,
 }
 
+/// What a client needs to build an env's spaces and read its actions: the observation's layout,
+/// the gripper's opening, the workspace, the scene set. Constant over the env's life.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EnvSpec {
+    /// `"depth"`, `"pointcloud"` or `"tsdf"`.
+    pub obs_mode: String,
+    /// Camera views.
+    pub views: usize,
+    /// View width, pixels.
+    pub width: usize,
+    /// View height, pixels.
+    pub height: usize,
+    /// Point-cloud size.
+    pub points: usize,
+    /// TSDF voxels per edge.
+    pub tsdf_resolution: usize,
+    /// Most objects in a scene of the set.
+    pub max_objects: usize,
+    /// The gripper's opening, m.
+    pub max_width: Real,
+    /// The workspace's minimum corner, m.
+    pub workspace_min: [Real; 3],
+    /// The workspace's maximum corner, m.
+    pub workspace_max: [Real; 3],
+    /// The ids of the set's scenes, by index.
+    pub scene_ids: Vec<String>,
+    /// The split the set was loaded from.
+    pub split: String,
+    /// The gripper's name.
+    pub gripper: String,
+    /// Whether episodes are clutter-removal rounds.
+    pub clutter: bool,
+    /// [`PROTOCOL_VERSION`].
+    pub protocol_version: u32,
+}
+
 /// The result of one grasp attempt.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepResult {
@@ -299,6 +335,37 @@ impl GraspEnv {
     /// The cameras of every observation.
     pub fn cameras(&self) -> &[Camera] {
         &self.shared.cameras
+    }
+
+    /// Every camera's intrinsic matrix (row-major 3×3) and camera-to-world extrinsic matrix
+    /// (row-major 4×4, OpenCV axes), as float32 for an observation.
+    pub fn camera_matrices(&self) -> (Vec<f32>, Vec<f32>) {
+        let cams = &self.shared.cameras;
+        let k = cams.iter().flat_map(|c| c.intrinsics.matrix().into_iter().flatten().map(|x| x as f32)).collect();
+        let e = cams.iter().flat_map(|c| c.extrinsic_matrix().into_iter().flatten().map(|x| x as f32)).collect();
+        (k, e)
+    }
+
+    /// The env's [`EnvSpec`].
+    pub fn spec(&self) -> EnvSpec {
+        let p = &self.shared.params;
+        EnvSpec {
+            obs_mode: p.obs.mode.name().into(),
+            views: self.shared.cameras.len(),
+            width: p.obs.intrinsics.width,
+            height: p.obs.intrinsics.height,
+            points: p.obs.points,
+            tsdf_resolution: p.obs.tsdf_resolution,
+            max_objects: self.shared.set.max_objects(),
+            max_width: self.shared.gripper.manifest.max_width,
+            workspace_min: p.workspace.min,
+            workspace_max: p.workspace.max,
+            scene_ids: self.shared.set.scenes.iter().map(|s| s.id.clone()).collect(),
+            split: self.shared.set.split.clone(),
+            gripper: self.shared.gripper.manifest.name.clone(),
+            clutter: p.clutter.is_some(),
+            protocol_version: PROTOCOL_VERSION,
+        }
     }
 
     /// The scene set.

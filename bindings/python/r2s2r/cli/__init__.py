@@ -14,7 +14,7 @@ import argparse
 import sys
 from importlib.metadata import entry_points
 
-from r2s2r.cli import bench, grippers, label, objects, observe, reconstruct, scenes
+from r2s2r.cli import bench, grippers, label, objects, observe, reconstruct, scenes, serve
 
 #: Verbs of this package, in the order ``--help`` lists them.
 VERBS = {
@@ -24,6 +24,7 @@ VERBS = {
     "label": label,
     "grippers": grippers,
     "reconstruct": reconstruct,
+    "serve": serve,
     "bench": bench,
 }
 #: Verbs provided by ``r2s2r-agents`` (entry-point group ``r2s2r.cli``), with their one-line help.

@@ -37,6 +37,11 @@ DEFAULTS: dict = _r2s2r.env_defaults()
 def build(
     num_envs: int,
     *,
+    server: str | None,
+    server_token: str | None,
+    server_ca: str | os.PathLike | None,
+    render_mode: str | None,
+    render_size: tuple[int, int],
     scenes: str | os.PathLike,
     split: str,
     variant: str,
@@ -60,8 +65,16 @@ def build(
     max_attempts: int,
     max_failures: int,
 ) -> _r2s2r.GraspEnvs:
-    """A batch of ``num_envs`` Rust envs; the arguments are documented on ``R2S2RGraspEnv``,
-    which supplies every one (its defaults are the core's)."""
+    """A batch of ``num_envs`` Rust envs, in this process or (``server``) in an ``r2s2r serve``
+    process; the arguments are documented on ``R2S2RGraspEnv``, which supplies every one (its
+    defaults are the core's)."""
+    if server is not None:
+        from r2s2r.remote import RemoteCore
+
+        remote_only = {"server", "server_token", "server_ca", "render_mode"}
+        settings = {k: v for k, v in locals().items() if k in CORE_ARGUMENTS and k not in remote_only}
+        token = server_token if server_token is not None else os.environ.get("R2S2R_SERVER_TOKEN")
+        return RemoteCore(server, num_envs, settings, token=token, ca=server_ca, render_mode=render_mode)
     width, height = (int(v) for v in image_size)
     config = grasp_config if isinstance(grasp_config, GraspConfig) else GraspConfig(**dict(grasp_config or {}))
     return _r2s2r.GraspEnvs(
@@ -99,6 +112,12 @@ CORE_ARGUMENTS: tuple[str, ...] = tuple(inspect.signature(build).parameters)[1:]
 def core_arguments(values: Mapping[str, Any]) -> dict:
     """The core's keyword arguments among ``values`` (an ``__init__``'s ``locals()``)."""
     return {k: values[k] for k in CORE_ARGUMENTS}
+
+
+def close(core) -> None:
+    """Closes a remote core's worlds and channel; a local core needs nothing."""
+    if hasattr(core, "close"):
+        core.close()
 
 
 def keyword_only(func) -> inspect.Signature:

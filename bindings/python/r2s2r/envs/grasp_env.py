@@ -116,6 +116,9 @@ class R2S2RGraspEnv(_core.PickleByReplay, gym.Env):
     | max_failures | int | {max_failures} | failed attempts in a row that end a round |
     | render_mode | str | None | "rgb_array" or "depth_array" |
     | render_size | (int, int) | {render_size} | size of each rgb_array view |
+    | server | str or None | None | ``HOST:PORT`` of an ``r2s2r serve``: the episodes run there |
+    | server_token | str or None | None | the server's bearer token (default ``$R2S2R_SERVER_TOKEN``) |
+    | server_ca | str or None | None | a PEM root certificate: connect with TLS |
 
     ``rgb_array`` renders the scene from an oblique camera and from above, side by side: uint8
     (h, 2w, 3). ``depth_array`` is the first camera's depth in the last observation, (H, W).
@@ -170,6 +173,9 @@ class R2S2RGraspEnv(_core.PickleByReplay, gym.Env):
         max_failures: int = _D["max_failures"],
         render_mode: str | None = None,
         render_size: tuple[int, int] = _D["render_size"],
+        server: str | None = None,
+        server_token: str | None = None,
+        server_ca: str | os.PathLike | None = None,
     ):
         _core.check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
@@ -201,6 +207,9 @@ class R2S2RGraspEnv(_core.PickleByReplay, gym.Env):
     def grasp_to_action(self, pose, width: float) -> np.ndarray:
         """The action of a grasp: ``pose`` a 4x4 matrix (m; z = approach, x = closing), ``width`` m."""
         return _core.grasp_action(self._core, pose, width)
+
+    def close(self):
+        _core.close(self._core)
 
 
 # The documented defaults are the core's too (python -OO strips docstrings).

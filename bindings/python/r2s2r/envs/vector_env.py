@@ -122,6 +122,9 @@ class R2S2RGraspVectorEnv(_core.PickleByReplay, VectorEnv):
         """The action of a grasp: ``pose`` a 4x4 matrix (m; z = approach, x = closing), ``width`` m."""
         return _core.grasp_action(self._core, pose, width)
 
+    def close_extras(self, **kwargs):
+        _core.close(self._core)
+
     def _draw(self, idx) -> list[int]:
         return [int(self._rngs[i].integers(0, 2**63)) for i in idx]
 

@@ -1,0 +1,78 @@
+"""``r2s2r serve``: the env served over dm_env_rpc (gRPC) to other processes and hosts."""
+
+from __future__ import annotations
+
+import sys
+
+
+def add_parser(sub) -> None:
+    from r2s2r.serve import DEFAULTS
+
+    p = sub.add_parser(
+        "serve",
+        help="serve the env to other processes over dm_env_rpc (gRPC)",
+        description="Serves R2S2RGrasp and R2S2RClutterRemoval over DeepMind's dm_env_rpc protocol. A client "
+        "creates a world with the env's keyword arguments as settings (id, scenes, obs_mode, gripper, ...), "
+        "joins it, resets it (seed, scene_index, scene_id, variant, target) and steps it with the 8-number grasp "
+        "action; observations, reward and info arrive as named tensors. Python: gym.make('R2S2RGrasp', "
+        "server='HOST:PORT'). Each connection's worlds are its own and are freed when it drops. Ctrl-C stops.",
+    )
+    p.add_argument("--address", default=DEFAULTS["address"], help="HOST:PORT to listen on (default %(default)s)")
+    p.add_argument("--token-file", default=None, help="file with the bearer token every call must carry")
+    p.add_argument("--tls-cert", default=None, help="PEM certificate chain: serve over TLS")
+    p.add_argument("--tls-key", default=None, help="PEM private key of --tls-cert")
+    p.add_argument(
+        "--insecure", action="store_true", help="allow binding beyond loopback without --token-file (anyone may call)"
+    )
+    p.add_argument(
+        "--allow-path",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="a folder whose scene sets and grippers clients may name (repeatable; default: shipped data only)",
+    )
+    p.add_argument(
+        "--max-worlds-per-connection",
+        type=int,
+        default=DEFAULTS["max_worlds_per_connection"],
+        help="worlds one connection may hold (default %(default)s)",
+    )
+    p.add_argument("--max-worlds", type=int, default=DEFAULTS["max_worlds"], help="worlds in all (default %(default)s)")
+    p.add_argument(
+        "--max-message-bytes",
+        type=int,
+        default=DEFAULTS["max_message_bytes"],
+        help="largest request or response (default %(default)s)",
+    )
+    p.add_argument(
+        "--idle-timeout",
+        type=float,
+        default=DEFAULTS["idle_timeout"],
+        help="seconds of silence after which a connection is closed (default %(default)s)",
+    )
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from r2s2r import serve
+
+    server = serve.start(
+        args.address,
+        token_file=args.token_file,
+        tls_cert=args.tls_cert,
+        tls_key=args.tls_key,
+        insecure=args.insecure,
+        allow_paths=args.allow_path,
+        max_worlds_per_connection=args.max_worlds_per_connection,
+        max_worlds=args.max_worlds,
+        max_message_bytes=args.max_message_bytes,
+        idle_timeout=args.idle_timeout,
+    )
+    scheme = "grpcs" if args.tls_cert else "grpc"
+    auth = "token required" if args.token_file else "no token"
+    print(f"r2s2r serve: dm_env_rpc on {scheme}://{server.address} ({auth}); Ctrl-C stops", flush=True)
+    try:
+        server.wait()
+    except KeyboardInterrupt:
+        print("r2s2r serve: stopped", file=sys.stderr)
+    return 0
