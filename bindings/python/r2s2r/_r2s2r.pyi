@@ -48,6 +48,7 @@ __all__ = [
     "RetrievalSource",
     "Scene",
     "SceneSummary",
+    "Server",
     "TABLE_ID",
     "__version__",
     "bench_can_grasp",
@@ -63,6 +64,7 @@ __all__ = [
     "generate_scenes",
     "gripper_files",
     "gripper_picture",
+    "grasp_to_action",
     "import_gripper",
     "import_object",
     "label_scene",
@@ -80,6 +82,7 @@ __all__ = [
     "rotations_to_quaternions",
     "show_grasps",
     "show_replica",
+    "serve_defaults",
     "show_scene",
     "statistical_outliers",
     "training_samples",
@@ -511,6 +514,45 @@ def write_atomic(path: _Path, data: bytes) -> None: ...
 
 # env
 def env_defaults() -> dict[str, Any]: ...
+def grasp_to_action(
+    pose: Sequence[float],
+    width: float,
+    workspace_min: Sequence[float],
+    workspace_max: Sequence[float],
+    max_width: float,
+) -> list[float]: ...
+
+# serve
+def serve_defaults() -> dict[str, Any]: ...
+
+@final
+class Server:
+    """A running env server (dm_env_rpc over gRPC); ``r2s2r.serve.start`` builds one."""
+
+    def __new__(
+        cls,
+        address: str,
+        *,
+        default_scenes: _Path,
+        grippers: _Path,
+        allow_paths: Sequence[_Path],
+        token_file: _Path | None,
+        tls_cert: _Path | None,
+        tls_key: _Path | None,
+        insecure: bool,
+        max_worlds_per_connection: int,
+        max_worlds: int,
+        max_message_bytes: int,
+        idle_timeout: float,
+    ) -> Server: ...
+    @property
+    def address(self) -> str: ...
+    @property
+    def worlds(self) -> int: ...
+    def wait(self) -> None: ...
+    def stop(self) -> None: ...
+    def __enter__(self) -> Server: ...
+    def __exit__(self, _a: object, _b: object, _c: object) -> None: ...
 
 @final
 class GraspEnvs:

@@ -102,7 +102,9 @@ class RemoteCore:
             grpc.channel_ready_future(self._channel).result(timeout=timeout)
         except grpc.FutureTimeoutError:
             self._channel.close()
-            raise ConnectionError(f"server {server}: no answer within {timeout:g} s (is `r2s2r serve` running?)") from None
+            raise ConnectionError(
+                f"server {server}: no answer within {timeout:g} s (is `r2s2r serve` running?)"
+            ) from None
         metadata = [("authorization", f"Bearer {token}")] if token else None
         self.server = server
         self._conns = [connection.Connection(self._channel, metadata=metadata) for _ in range(int(num_envs))]
@@ -183,7 +185,11 @@ class RemoteCore:
                 self._send(conn, self._pb.StepRequest(requested_observations=self._requested))
             )
             self._pictures[i] = extra.get("_picture")
-            self._logs[i] = {"seed": seed, **{k: options.get(k) for k in ("scene_index", "scene_id", "variant", "target")}, "actions": []}
+            self._logs[i] = {
+                "seed": seed,
+                **{k: options.get(k) for k in ("scene_index", "scene_id", "variant", "target")},
+                "actions": [],
+            }
             return obs, info
 
         out = self._map(one, list(zip(indices, seeds)))
@@ -208,7 +214,13 @@ class RemoteCore:
             self._logs[i]["actions"].append([float(v) for v in rows[i]])
             outcome["failure_reason"] = outcome["failure_reason"] or None
             state = response.state
-            return obs, float(obs["reward"]), state == self._pb.TERMINATED, state == self._pb.INTERRUPTED, {**info, **outcome}
+            return (
+                obs,
+                float(obs["reward"]),
+                state == self._pb.TERMINATED,
+                state == self._pb.INTERRUPTED,
+                {**info, **outcome},
+            )
 
         out = self._map(one, list(range(len(self._conns))))
         obs = self._stack([o[0] for o in out])

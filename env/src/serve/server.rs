@@ -298,8 +298,13 @@ impl Environment for Service {
                         let _ = tx.send(Err(Status::deadline_exceeded(why))).await;
                         break;
                     }
-                    // A malformed frame or a client that went away: its worlds go with it.
-                    Ok(Err(_)) | Ok(Ok(None)) => break,
+                    // A malformed or oversized message ends the stream with its status; a client
+                    // that went away ends it too. Either way its worlds go with it.
+                    Ok(Err(status)) => {
+                        let _ = tx.send(Err(status)).await;
+                        break;
+                    }
+                    Ok(Ok(None)) => break,
                     Ok(Ok(Some(m))) => m,
                 };
                 let payload = conn.handle(message).await.unwrap_or_else(|e| Resp::Error(e.status()));
