@@ -4,6 +4,7 @@ Gymnasium env against the local one byte for byte, access rules, limits, and hos
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -388,3 +389,27 @@ def test_serve_cli_help_and_ctrl_c(tmp_path):
     assert "dm_env_rpc on grpc://127.0.0.1:" in line, line
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=20) == 0
+
+
+@pytest.mark.skipif(shutil.which("openssl") is None, reason="needs openssl to make a test certificate")
+def test_tls_with_a_token(tmp_path):
+    key, cert, token = tmp_path / "key.pem", tmp_path / "cert.pem", tmp_path / "token"
+    subprocess.run(
+        ["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", key, "-out", cert, "-days", "1"]
+        + ["-subj", "/CN=localhost", "-addext", "subjectAltName=IP:127.0.0.1,DNS:localhost"],
+        check=True,
+        capture_output=True,
+    )
+    token.write_text("tls-token")
+    with serve.start("127.0.0.1:0", tls_cert=cert, tls_key=key, token_file=token) as s:
+        env = gym.make("R2S2RGrasp", server=s.address, server_ca=cert, server_token="tls-token", **SMALL)
+        obs, info = env.reset(seed=2)
+        assert info["episode_seed"] > 0
+        env.close()
+        # A plaintext client gets no service from a TLS server.
+        with pytest.raises((grpc.RpcError, ConnectionError, grpc.FutureTimeoutError)):
+            channel = grpc.insecure_channel(s.address)
+            grpc.channel_ready_future(channel).result(timeout=3)
+            dc.Connection(channel).send(pb.CreateWorldRequest(settings=settings()))
+    with pytest.raises(ValueError, match="tls-key"):
+        serve.start("127.0.0.1:0", tls_cert=cert)
