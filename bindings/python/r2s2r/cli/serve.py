@@ -4,6 +4,14 @@ from __future__ import annotations
 
 import sys
 
+#: The server's limits: keyword of ``r2s2r.serve.start``, type, help (defaults from the core).
+LIMITS = (
+    ("max_worlds_per_connection", int, "worlds one connection may hold"),
+    ("max_worlds", int, "worlds on the server in all"),
+    ("max_message_bytes", int, "largest request or response, bytes"),
+    ("idle_timeout", float, "seconds of silence after which a connection and its worlds are closed"),
+)
+
 
 def add_parser(sub) -> None:
     from r2s2r.serve import DEFAULTS
@@ -31,25 +39,9 @@ def add_parser(sub) -> None:
         metavar="DIR",
         help="a folder whose scene sets and grippers clients may name (repeatable; default: shipped data only)",
     )
-    p.add_argument(
-        "--max-worlds-per-connection",
-        type=int,
-        default=DEFAULTS["max_worlds_per_connection"],
-        help="worlds one connection may hold (default %(default)s)",
-    )
-    p.add_argument("--max-worlds", type=int, default=DEFAULTS["max_worlds"], help="worlds in all (default %(default)s)")
-    p.add_argument(
-        "--max-message-bytes",
-        type=int,
-        default=DEFAULTS["max_message_bytes"],
-        help="largest request or response (default %(default)s)",
-    )
-    p.add_argument(
-        "--idle-timeout",
-        type=float,
-        default=DEFAULTS["idle_timeout"],
-        help="seconds of silence after which a connection is closed (default %(default)s)",
-    )
+    for name, kind, text in LIMITS:
+        flag = "--" + name.replace("_", "-")
+        p.add_argument(flag, type=kind, default=DEFAULTS[name], help=f"{text} (default %(default)s)")
     p.set_defaults(run=run)
 
 
@@ -63,10 +55,7 @@ def run(args) -> int:
         tls_key=args.tls_key,
         insecure=args.insecure,
         allow_paths=args.allow_path,
-        max_worlds_per_connection=args.max_worlds_per_connection,
-        max_worlds=args.max_worlds,
-        max_message_bytes=args.max_message_bytes,
-        idle_timeout=args.idle_timeout,
+        **{name: getattr(args, name) for name, _, _ in LIMITS},
     )
     scheme = "grpcs" if args.tls_cert else "grpc"
     auth = "token required" if args.token_file else "no token"
