@@ -104,11 +104,12 @@ pub fn to_json(t: &Tensor, name: &str) -> Result<serde_json::Value, ServeError> 
         Some(Payload::Strings(a)) => a.array.iter().map(|v| J::from(v.as_str())).collect(),
         Some(Payload::Protos(_)) => return Err(ServeError::argument(name, "proto", "settings are not protos")),
     };
-    if list.iter().any(|v| v.is_number() && v.as_f64().is_some_and(|f| !f.is_finite())) {
+    // JSON has no NaN or infinity: serde_json made them null.
+    if list.iter().any(J::is_null) {
         return Err(ServeError::argument(name, "non-finite", "settings must be finite"));
     }
-    let scalar = list.len() == 1 && t.shape.iter().all(|&d| d == 1 || d == -1) && t.shape.len() <= 1;
-    Ok(if scalar && t.shape.is_empty() { list.into_iter().next().unwrap_or(J::Null) } else { J::Array(list) })
+    // A one-element tensor without a shape is a scalar; anything else is a list.
+    Ok(if list.len() == 1 && t.shape.is_empty() { list.into_iter().next().unwrap_or(J::Null) } else { J::Array(list) })
 }
 
 /// A float tensor of `shape`.
