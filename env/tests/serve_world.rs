@@ -9,7 +9,7 @@ use r2s2r_env::env::{EnvSettings, GraspEnv, ResetOptions, SceneSet};
 use r2s2r_env::gripper::GripperModel;
 use r2s2r_env::serve::proto::tensor::{DoubleArray, Payload, StringArray, Uint64Array};
 use r2s2r_env::serve::proto::{EnvironmentStateType, Tensor};
-use r2s2r_env::serve::{DataAccess, World};
+use r2s2r_env::serve::{DataAccess, EnvCache, World};
 use r2s2r_env::sim::GraspConfig;
 
 fn root() -> PathBuf {
@@ -43,8 +43,9 @@ fn uid(world: &World, name: &str) -> u64 {
 
 #[test]
 fn a_world_follows_the_protocols_episode_states_and_the_envs_seeds() {
-    let mut world =
-        World::create(&settings(&[("id", text("R2S2RGrasp")), ("obs_mode", text("pointcloud"))]), &access()).unwrap();
+    let cache = EnvCache::default();
+    let pointcloud = settings(&[("id", text("R2S2RGrasp")), ("obs_mode", text("pointcloud"))]);
+    let mut world = World::create(&pointcloud, &access(), &cache).unwrap();
     let points = uid(&world, "points");
     let state = |r: &r2s2r_env::serve::proto::StepResponse| EnvironmentStateType::try_from(r.state).unwrap();
 
@@ -79,11 +80,17 @@ fn a_world_follows_the_protocols_episode_states_and_the_envs_seeds() {
     assert_eq!(state(&world.step(&grasp(a), &[]).unwrap()), EnvironmentStateType::Running);
     let e = world.step(&grasp(a), &[999]).unwrap_err();
     assert!(e.to_string().contains("requested_observations: value 999"), "{e}");
+
+    // A second world of the same settings shares the first one's env and sees the same.
+    let mut twin = World::create(&pointcloud, &access(), &cache).unwrap();
+    twin.reset(&settings(&[("seed", seed(42))])).unwrap();
+    assert_eq!(twin.step(&HashMap::new(), &[points]).unwrap(), seen);
 }
 
 #[test]
 fn bad_world_settings_are_named() {
-    let err = |pairs: &[(&str, Tensor)]| World::create(&settings(pairs), &access()).err().unwrap().to_string();
+    let cache = EnvCache::default();
+    let err = |pairs: &[(&str, Tensor)]| World::create(&settings(pairs), &access(), &cache).err().unwrap().to_string();
     assert!(err(&[]).starts_with("id: value missing"));
     assert!(err(&[("id", text("CartPole"))]).contains("expected one of R2S2RGrasp, R2S2RClutterRemoval"));
     assert!(

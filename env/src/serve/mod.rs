@@ -5,7 +5,7 @@
 pub use self::access::DataAccess;
 pub use self::error::ServeError;
 pub use self::server::{DEFAULT_ADDRESS, ServeConfig, ServeLimits, ServerHandle, TlsIdentity, read_token, start};
-pub use self::world::{ACTION_NAME, ENV_IDS, World};
+pub use self::world::{ACTION_NAME, ENV_IDS, EnvCache, World};
 
 mod access;
 mod error;

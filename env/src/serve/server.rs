@@ -19,6 +19,7 @@ use super::proto::{
     CreateWorldResponse, DestroyWorldResponse, EnvironmentRequest, EnvironmentResponse, JoinWorldResponse,
     LeaveWorldResponse, ResetResponse, ResetWorldResponse,
 };
+use super::world::EnvCache;
 use super::{ServeError, World};
 
 /// Where `r2s2r serve` listens unless told otherwise: loopback only, dm_env_rpc's usual port.
@@ -155,6 +156,7 @@ struct Shared {
     limits: ServeLimits,
     worlds: AtomicUsize,
     next_world: AtomicU64,
+    envs: EnvCache,
 }
 
 /// One count in [`Shared::worlds`], given back when its world is dropped.
@@ -198,6 +200,7 @@ pub fn start(config: ServeConfig) -> Result<ServerHandle, ServeError> {
         limits: config.limits.clone(),
         worlds: AtomicUsize::new(0),
         next_world: AtomicU64::new(1),
+        envs: EnvCache::default(),
     });
     let (stop, stopped) = oneshot::channel::<()>();
     let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -348,8 +351,9 @@ impl Connection {
                     });
                 }
                 let count = Counted(self.shared.clone());
-                let access = self.shared.access.clone();
-                let world = blocking("create_world", move || World::create(&r.settings, &access)).await?;
+                let shared = self.shared.clone();
+                let world =
+                    blocking("create_world", move || World::create(&r.settings, &shared.access, &shared.envs)).await?;
                 let name = format!("world-{}", self.shared.next_world.fetch_add(1, Ordering::SeqCst));
                 self.worlds.insert(name.clone(), Arc::new(Slot { world: Mutex::new(world), _count: count }));
                 Ok(Resp::CreateWorld(CreateWorldResponse { world_name: name }))

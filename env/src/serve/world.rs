@@ -140,6 +140,39 @@ pub struct World {
     render_size: [usize; 2],
 }
 
+/// Envs already built, by their settings: a world with the settings of an earlier one is its
+/// sibling ([`GraspEnv::sibling`]), sharing scenes, gripper and the per-scene caches (worlds,
+/// clean views), so that many clients of one configuration load and render each scene once.
+#[derive(Default)]
+pub struct EnvCache {
+    envs: std::sync::Mutex<Vec<(String, GraspEnv)>>,
+}
+
+/// Configurations kept; the oldest goes first.
+const ENV_CACHE: usize = 8;
+
+impl EnvCache {
+    /// A fresh env of the configuration `key`, built by `build` unless one is cached. Building
+    /// holds the lock, so that racing clients of one configuration build it once.
+    pub fn sibling(
+        &self,
+        key: &str,
+        build: impl FnOnce() -> Result<GraspEnv, ServeError>,
+    ) -> Result<GraspEnv, ServeError> {
+        let mut envs = self.envs.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, env)) = envs.iter().find(|(k, _)| k == key) {
+            return Ok(env.sibling());
+        }
+        let env = build()?;
+        if envs.len() == ENV_CACHE {
+            envs.remove(0);
+        }
+        let out = env.sibling();
+        envs.push((key.to_string(), env));
+        Ok(out)
+    }
+}
+
 /// A setting's value as JSON, for the error messages and for serde.
 fn settings_json(
     settings: &HashMap<String, Tensor>,
@@ -169,7 +202,11 @@ impl World {
     /// A world from create-world `settings`: `id` (required, one of [`ENV_IDS`]), `seed` (of
     /// the episodes that start without one; default 0), `grasp_config` (a JSON object of
     /// [`GraspConfig`] fields) and any of the env's settings ([`EnvSettings`]).
-    pub fn create(settings: &HashMap<String, Tensor>, access: &DataAccess) -> Result<World, ServeError> {
+    pub fn create(
+        settings: &HashMap<String, Tensor>,
+        access: &DataAccess,
+        cache: &EnvCache,
+    ) -> Result<World, ServeError> {
         let names = env_setting_names();
         let known: Vec<&str> = WORLD_SETTINGS.iter().copied().chain(names.iter().map(String::as_str)).collect();
         let mut json = settings_json(settings, &known)?;
@@ -208,15 +245,18 @@ impl World {
         }
         let s: EnvSettings = serde_json::from_value(serde_json::Value::Object(json))
             .map_err(|e| ServeError::argument("settings", "given", e.to_string()))?;
-        let params = s.params(grasp)?;
-        let scenes = access.scenes(&s.scenes)?;
-        let replica = s.replica.as_deref().map(|r| access.path("replica", r)).transpose()?;
-        let gripper_path = access.gripper(&s.gripper)?;
-        let (urdf, manifest) = gripper_files(&gripper_path).map_err(crate::env::EnvError::from)?;
-        let root = urdf.parent().map(|p| p.to_path_buf());
-        let model = GripperModel::load(&urdf, &manifest, root.as_deref()).map_err(crate::env::EnvError::from)?;
-        let set = SceneSet::load(&scenes, &s.split, replica.as_deref())?;
-        let env = GraspEnv::new(set, model, params)?;
+        let key = serde_json::to_string(&(&s, &grasp)).unwrap_or_default();
+        let env = cache.sibling(&key, || {
+            let params = s.params(grasp)?;
+            let scenes = access.scenes(&s.scenes)?;
+            let replica = s.replica.as_deref().map(|r| access.path("replica", r)).transpose()?;
+            let gripper_path = access.gripper(&s.gripper)?;
+            let (urdf, manifest) = gripper_files(&gripper_path).map_err(crate::env::EnvError::from)?;
+            let root = urdf.parent().map(|p| p.to_path_buf());
+            let model = GripperModel::load(&urdf, &manifest, root.as_deref()).map_err(crate::env::EnvError::from)?;
+            let set = SceneSet::load(&scenes, &s.split, replica.as_deref())?;
+            Ok(GraspEnv::new(set, model, params)?)
+        })?;
         let (fields, specs) = specs_of(&env, render_size);
         let cameras = env.camera_matrices();
         let spec_json = serde_json::to_string(&env.spec()).unwrap_or_default();
