@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import queue
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -28,13 +29,69 @@ MAX_MESSAGE_BYTES: int = _r2s2r.serve_defaults()["max_message_bytes"]
 _ERRORS = {3: ValueError, 5: LookupError, 7: PermissionError, 8: RuntimeError, 9: RuntimeError, 16: PermissionError}
 
 
+#: numpy dtypes of the tensor payloads the server sends.
+_DTYPES = {
+    "floats": np.float32,
+    "doubles": np.float64,
+    "int32s": np.int32,
+    "int64s": np.int64,
+    "uint8s": np.uint8,
+    "uint32s": np.uint32,
+    "uint64s": np.uint64,
+    "bools": np.bool_,
+}
+
+
+def unpack(tensor):
+    """A tensor the server sent as a numpy array (or a Python scalar or string for shape ()).
+    The server sends full shapes, so this skips dm_env_rpc's general unpacking, which reads a
+    4096-point cloud element by element (1.1 ms against 0.02 ms here)."""
+    kind = tensor.WhichOneof("payload")
+    if kind == "strings":
+        values = list(tensor.strings.array)
+        return values[0] if not tensor.shape else np.array(values).reshape(tensor.shape)
+    if kind == "uint8s":
+        a = np.frombuffer(tensor.uint8s.array, dtype=np.uint8)
+    else:
+        a = np.array(getattr(tensor, kind).array, dtype=_DTYPES[kind])
+    return a[0].item() if not tensor.shape else a.reshape(tuple(tensor.shape))
+
+
 def _require_client():
     try:
         import grpc
-        from dm_env_rpc.v1 import connection, dm_env_rpc_pb2, error, tensor_utils
+        from dm_env_rpc.v1 import dm_env_rpc_pb2, error, tensor_utils
     except ImportError as e:  # pragma: no cover - both are dependencies of r2s2r
         raise ImportError(f"a remote env needs grpcio and dm-env-rpc ({e}): pip install grpcio dm-env-rpc") from e
-    return grpc, connection, dm_env_rpc_pb2, error, tensor_utils
+    return grpc, _Stream, dm_env_rpc_pb2, error, tensor_utils
+
+
+class _Stream:
+    """One world's stream. Unlike dm_env_rpc's ``Connection``, which waits for each answer
+    before it sends the next request, ``send`` writes several requests ahead and then reads
+    their answers in order: a reset and its first step cost one round trip."""
+
+    def __init__(self, channel, metadata=None):
+        from dm_env_rpc.v1 import dm_env_rpc_pb2_grpc
+
+        self._requests: queue.SimpleQueue = queue.SimpleQueue()
+        stub = dm_env_rpc_pb2_grpc.EnvironmentStub(channel)
+        self._responses = stub.Process(iter(self._requests.get, None), metadata=metadata)
+
+    def send(self, *requests):
+        """The answers to ``requests``, in order; the first error among them is raised (as
+        dm_env_rpc's ``DmEnvRpcError``) once all were read."""
+        from dm_env_rpc.v1 import message_utils
+
+        packed = [message_utils.pack_environment_request(r) for r in requests]
+        for p in packed:
+            self._requests.put(p.environment_request)
+        answers = [next(self._responses) for _ in packed]
+        out = [message_utils.unpack_environment_response(a, p.field_name) for a, p in zip(answers, packed)]
+        return out[0] if len(out) == 1 else out
+
+    def close(self) -> None:
+        self._requests.put(None)
 
 
 def _tensor(tensor_utils, name: str, value) -> Any:
@@ -73,6 +130,18 @@ def world_settings(env_id: str, kwargs: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+def grpc_error():
+    """grpc's error class (imported only when a remote env is used)."""
+    import grpc
+
+    return grpc.RpcError
+
+
+def _status(e) -> str:
+    code = getattr(e, "code", None)
+    return f"{code().name}: {e.details()}" if callable(code) else "the stream ended"
+
+
 class RemoteCore:
     """The interface of the native ``GraspEnvs`` batch, over ``num_envs`` worlds of a server."""
 
@@ -107,7 +176,7 @@ class RemoteCore:
             ) from None
         metadata = [("authorization", f"Bearer {token}")] if token else None
         self.server = server
-        self._conns = [connection.Connection(self._channel, metadata=metadata) for _ in range(int(num_envs))]
+        self._conns = [connection(self._channel, metadata=metadata) for _ in range(int(num_envs))]
         self._pool = ThreadPoolExecutor(max_workers=len(self._conns)) if len(self._conns) > 1 else None
         self._worlds: list[str] = []
         self._closed = False
@@ -134,13 +203,22 @@ class RemoteCore:
         first = self._send(self._conns[0], pb.StepRequest(requested_observations=[uid["spec"]]))
         self._spec = json.loads(tensor_utils.unpack_tensor(first.observations[uid["spec"]]))
         self._spec["num_envs"] = len(self._conns)
+        # A single-grasp episode's final observation repeats the reset's (the core's rule), so
+        # its step asks only for reward, info and outcome and reuses what the reset sent.
+        arrays = {"depth", "segmentation", "intrinsics", "extrinsics", "points", "tsdf", "target"}
+        self._repeat = not self._spec["clutter"]
+        small = [u for u in self._requested if self._names[u] not in arrays]
+        self._step_requested = small if self._repeat else self._requested
+        self._last: list[dict | None] = [None] * len(self._conns)
         self._logs: list[dict | None] = [None] * len(self._conns)
 
-    def _send(self, conn, request):
+    def _send(self, conn, *requests):
         try:
-            return conn.send(request)
+            return conn.send(*requests)
         except self._error.DmEnvRpcError as e:
             raise _ERRORS.get(e.code, RuntimeError)(f"server {self.server}: {e.message}") from None
+        except (grpc_error(), StopIteration) as e:
+            raise ConnectionError(f"server {self.server}: the connection failed ({_status(e)})") from None
 
     def _map(self, f, items):
         return list(self._pool.map(f, items)) if self._pool and len(items) > 1 else [f(x) for x in items]
@@ -151,11 +229,11 @@ class RemoteCore:
     def _observe(self, response) -> tuple[dict, dict, dict]:
         obs, info, outcome = {}, {}, {}
         for u, t in response.observations.items():
-            name, value = self._names[u], self._tu.unpack_tensor(t)
+            name, value = self._names[u], unpack(t)
             if name.startswith("info."):
-                info[name[5:]] = value.item() if isinstance(value, np.generic) else value
+                info[name[5:]] = value
             elif name.startswith("outcome."):
-                outcome[name[8:]] = value.item() if isinstance(value, np.generic) else value
+                outcome[name[8:]] = value
             elif name.startswith("render_"):
                 outcome["_picture"] = value
             elif name == "segmentation":
@@ -180,11 +258,10 @@ class RemoteCore:
             i, seed = job
             conn = self._conns[i]
             request = self._pb.ResetRequest(settings={**settings, "seed": self._tu.pack_tensor(np.uint64(seed))})
-            self._send(conn, request)
-            obs, info, extra = self._observe(
-                self._send(conn, self._pb.StepRequest(requested_observations=self._requested))
-            )
+            _, first = self._send(conn, request, self._pb.StepRequest(requested_observations=self._requested))
+            obs, info, extra = self._observe(first)
             self._pictures[i] = extra.get("_picture")
+            self._last[i] = obs
             self._logs[i] = {
                 "seed": seed,
                 **{k: options.get(k) for k in ("scene_index", "scene_id", "variant", "target")},
@@ -206,10 +283,12 @@ class RemoteCore:
             # The local env clips to [-1, 1]; the protocol refuses values outside the spec's bounds.
             row = np.where(np.isnan(rows[i]), rows[i], np.clip(rows[i], -1.0, 1.0))
             request = self._pb.StepRequest(
-                actions={self._action_uid: self._tu.pack_tensor(row)}, requested_observations=self._requested
+                actions={self._action_uid: self._tu.pack_tensor(row)}, requested_observations=self._step_requested
             )
             response = self._send(self._conns[i], request)
             obs, info, outcome = self._observe(response)
+            if self._repeat:
+                obs = {**self._last[i], "reward": obs["reward"]}
             self._pictures[i] = outcome.pop("_picture", None)
             self._logs[i]["actions"].append([float(v) for v in rows[i]])
             outcome["failure_reason"] = outcome["failure_reason"] or None

@@ -13,7 +13,7 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "what",
-        choices=["objects", "can-grasp", "label", "ray", "env", "sensing", "reconstruct"],
+        choices=["objects", "can-grasp", "label", "ray", "env", "sensing", "reconstruct", "serve"],
         help="objects: build the 546-object set; sample+settle a scene. "
         "can-grasp: the peers' standard can-grasp trial (one JSON line, the peer harness's format). "
         "label: label a 10-object scene (--candidates x --label-trials), beside VGN's PyBullet labeller estimated "
@@ -25,12 +25,16 @@ def add_parser(sub) -> None:
         "sensing: the sensing peers' tasks on their shared input folder (JSON lines, the sensing harness's format). "
         "reconstruct: the replica of --scene (default the shipped test_0000) by --method (default convonet), "
         "observation, clouds, shape and VHACD with an empty decomposition cache each time; wall seconds per object "
-        "(decomposition overlaps the next object's shape on a second thread) and each stage's own seconds",
+        "(decomposition overlaps the next object's shape on a second thread) and each stage's own seconds. "
+        "serve: a bounded load on `r2s2r serve` (a subprocess): --clients processes run --episodes point-cloud "
+        "grasps each beside a client killed mid-episode and a stream of malformed requests; episodes per second "
+        "against the faster in-process env, latencies, server memory, and whether every outcome equals the "
+        "in-process env's and the server lived and freed every world (exits nonzero when not)",
     )
     p.add_argument(
         "--repeats", type=int, default=5, help="objects, env, ray, reconstruct: timed repetitions (default 5)"
     )
-    p.add_argument("--seed", type=int, default=0, help="objects: seed (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="objects: seed; serve: the first episode seed (default 0)")
     p.add_argument("--trials", type=int, default=20, help="can-grasp: timed trials per variant (default 20)")
     p.add_argument("--warmup", type=int, default=3, help="can-grasp, sensing: untimed repetitions first (default 3)")
     p.add_argument("--input", default=None, help="sensing: the shared input folder (shared/bench/sensing/input)")
@@ -69,15 +73,29 @@ def add_parser(sub) -> None:
         help="env: random actions (most fail early), or a top-down grasp over a random target's "
         "points (full trials; uses the point-cloud observation)",
     )
+    p.add_argument("--clients", type=int, default=16, help="serve: client processes (default 16)")
+    p.add_argument("--episodes", type=int, default=100, help="serve: episodes per client (default 100)")
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=900,
+        help="serve: seconds after which the run stops and reports what it has (default 900)",
+    )
     p.set_defaults(run=run)
 
 
 def run(args) -> int:
     from r2s2r import _r2s2r
-    from r2s2r.bench import bench_env, bench_label, bench_ray, bench_reconstruct
+    from r2s2r.bench import bench_env, bench_label, bench_ray, bench_reconstruct, bench_serve
 
     if args.what == "env":
         print(json.dumps(bench_env(args), indent=2))
+        return 0
+    if args.what == "serve":
+        r = bench_serve(args)
+        print(json.dumps(r, indent=2))
+        if r["failures"]:
+            raise SystemExit(f"r2s2r bench serve: {'; '.join(r['failures'])}")
         return 0
     if args.what == "sensing":
         from r2s2r.sensing import bench

@@ -59,9 +59,12 @@ def run(args) -> int:
     )
     scheme = "grpcs" if args.tls_cert else "grpc"
     auth = "token required" if args.token_file else "no token"
-    print(f"r2s2r serve: dm_env_rpc on {scheme}://{server.address} ({auth}); Ctrl-C stops", flush=True)
+    # Ctrl-C may come at once: the announcement is inside the try, and the server always stops.
     try:
+        print(f"r2s2r serve: dm_env_rpc on {scheme}://{server.address} ({auth}); Ctrl-C stops", flush=True)
         server.wait()
     except KeyboardInterrupt:
         print("r2s2r serve: stopped", file=sys.stderr)
+    finally:
+        server.stop()
     return 0
