@@ -45,7 +45,7 @@ fn uid(world: &World, name: &str) -> u64 {
 fn a_world_follows_the_protocols_episode_states_and_the_envs_seeds() {
     let cache = EnvCache::default();
     let pointcloud = settings(&[("id", text("R2S2RGrasp")), ("obs_mode", text("pointcloud"))]);
-    let mut world = World::create(&pointcloud, &access(), &cache).unwrap();
+    let mut world = World::create(&pointcloud, &access(), &cache, 64 << 20).unwrap();
     let points = uid(&world, "points");
     let state = |r: &r2s2r_env::serve::proto::StepResponse| EnvironmentStateType::try_from(r.state).unwrap();
 
@@ -82,7 +82,7 @@ fn a_world_follows_the_protocols_episode_states_and_the_envs_seeds() {
     assert!(e.to_string().contains("requested_observations: value 999"), "{e}");
 
     // A second world of the same settings shares the first one's env and sees the same.
-    let mut twin = World::create(&pointcloud, &access(), &cache).unwrap();
+    let mut twin = World::create(&pointcloud, &access(), &cache, 64 << 20).unwrap();
     twin.reset(&settings(&[("seed", seed(42))])).unwrap();
     assert_eq!(twin.step(&HashMap::new(), &[points]).unwrap(), seen);
 }
@@ -90,7 +90,9 @@ fn a_world_follows_the_protocols_episode_states_and_the_envs_seeds() {
 #[test]
 fn bad_world_settings_are_named() {
     let cache = EnvCache::default();
-    let err = |pairs: &[(&str, Tensor)]| World::create(&settings(pairs), &access(), &cache).err().unwrap().to_string();
+    let err = |pairs: &[(&str, Tensor)]| {
+        World::create(&settings(pairs), &access(), &cache, 64 << 20).err().unwrap().to_string()
+    };
     assert!(err(&[]).starts_with("id: value missing"));
     assert!(err(&[("id", text("CartPole"))]).contains("expected one of R2S2RGrasp, R2S2RClutterRemoval"));
     assert!(
@@ -100,4 +102,10 @@ fn bad_world_settings_are_named() {
     let e = err(&[("id", text("R2S2RGrasp")), ("scenes", text("/etc"))]);
     assert!(e.contains("outside the folders this server serves"), "{e}");
     assert!(err(&[("id", text("R2S2RGrasp")), ("gripper", text("../panda"))]).starts_with("gripper: value"));
+    let huge = Tensor {
+        shape: vec![2],
+        payload: Some(Payload::Int64s(r2s2r_env::serve::proto::tensor::Int64Array { array: vec![32768, 32768] })),
+    };
+    let e = err(&[("id", text("R2S2RGrasp")), ("image_size", huge)]);
+    assert!(e.contains("more than the server's message limit"), "{e}");
 }

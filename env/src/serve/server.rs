@@ -352,8 +352,10 @@ impl Connection {
                 }
                 let count = Counted(self.shared.clone());
                 let shared = self.shared.clone();
-                let world =
-                    blocking("create_world", move || World::create(&r.settings, &shared.access, &shared.envs)).await?;
+                let world = blocking("create_world", move || {
+                    World::create(&r.settings, &shared.access, &shared.envs, shared.limits.max_message_bytes)
+                })
+                .await?;
                 let name = format!("world-{}", self.shared.next_world.fetch_add(1, Ordering::SeqCst));
                 self.worlds.insert(name.clone(), Arc::new(Slot { world: Mutex::new(world), _count: count }));
                 Ok(Resp::CreateWorld(CreateWorldResponse { world_name: name }))

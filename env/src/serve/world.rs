@@ -202,10 +202,15 @@ impl World {
     /// A world from create-world `settings`: `id` (required, one of [`ENV_IDS`]), `seed` (of
     /// the episodes that start without one; default 0), `grasp_config` (a JSON object of
     /// [`GraspConfig`] fields) and any of the env's settings ([`EnvSettings`]).
+    ///
+    /// A world whose full observation would not fit in `max_bytes` (the server's message limit)
+    /// is refused before anything is built: a step could not be answered, and the limit bounds
+    /// what one client can make the server render.
     pub fn create(
         settings: &HashMap<String, Tensor>,
         access: &DataAccess,
         cache: &EnvCache,
+        max_bytes: usize,
     ) -> Result<World, ServeError> {
         let names = env_setting_names();
         let known: Vec<&str> = WORLD_SETTINGS.iter().copied().chain(names.iter().map(String::as_str)).collect();
@@ -245,6 +250,24 @@ impl World {
         }
         let s: EnvSettings = serde_json::from_value(serde_json::Value::Object(json))
             .map_err(|e| ServeError::argument("settings", "given", e.to_string()))?;
+        let [w, h] = s.image_size;
+        let views = s.num_cameras.max(1);
+        let pixels = views.saturating_mul(w).saturating_mul(h);
+        let voxels = s.tsdf_resolution.saturating_pow(3);
+        // Depth or TSDF values and their labels, 4 bytes each, or 16 bytes a point.
+        let bytes = [pixels.saturating_mul(8), voxels.saturating_mul(8), s.points.saturating_mul(16)];
+        let worst = match s.obs_mode.as_str() {
+            "depth" => bytes[0],
+            "tsdf" => bytes[1],
+            _ => bytes[2],
+        };
+        if worst > max_bytes {
+            return Err(ServeError::argument(
+                "settings",
+                format!("an observation of {worst} bytes"),
+                format!("more than the server's message limit of {max_bytes} bytes (--max-message-bytes)"),
+            ));
+        }
         let key = serde_json::to_string(&(&s, &grasp)).unwrap_or_default();
         let env = cache.sibling(&key, || {
             let params = s.params(grasp)?;
