@@ -378,17 +378,20 @@ def test_fuzzed_requests_never_crash_the_server(server):
 def test_serve_cli_help_and_ctrl_c(tmp_path):
     out = subprocess.run([sys.executable, "-m", "r2s2r.cli", "serve", "--help"], capture_output=True, text=True)
     assert out.returncode == 0 and "dm_env_rpc" in out.stdout and "--token-file" in out.stdout
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "r2s2r.cli", "serve", "--address", "127.0.0.1:0"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env={**os.environ, "PYTHONUNBUFFERED": "1"},
-    )
-    line = proc.stdout.readline()
-    assert "dm_env_rpc on grpc://127.0.0.1:" in line, line
-    proc.send_signal(signal.SIGINT)
-    assert proc.wait(timeout=20) == 0
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "r2s2r.cli", "serve", "--address", "127.0.0.1:0"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env={**os.environ, "PYTHONUNBUFFERED": "1"},
+        )
+        line = proc.stdout.readline()
+        assert "dm_env_rpc on grpc://127.0.0.1:" in line, line
+        proc.send_signal(sig)
+        assert proc.wait(timeout=20) == 0, sig
+        proc.stdout.close()
+        proc.stderr.close()
 
 
 @pytest.mark.skipif(shutil.which("openssl") is None, reason="needs openssl to make a test certificate")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 
 #: The server's limits: keyword of ``r2s2r.serve.start``, type, help (defaults from the core).
@@ -45,8 +46,17 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
+def _stop(signum, frame):
+    raise KeyboardInterrupt
+
+
 def run(args) -> int:
     from r2s2r import serve
+
+    # Ctrl-C and SIGTERM (a service manager's stop) both stop the server, even when the shell
+    # that started it in the background made the process ignore SIGINT.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _stop)
 
     server = serve.start(
         args.address,
