@@ -69,22 +69,9 @@ impl PyServer {
             (None, None) => None,
             _ => return Err(Error::Argument("--tls-cert and --tls-key: give both or neither".into()).into()),
         };
-        if !(idle_timeout.is_finite() && idle_timeout > 0.0 && idle_timeout <= 86_400.0) {
-            return Err(
-                Error::Argument(format!("--idle-timeout: value {idle_timeout}: must be in (0, 86400] s")).into()
-            );
-        }
-        for (flag, v) in [("--max-worlds-per-connection", max_worlds_per_connection), ("--max-worlds", max_worlds)] {
-            if !(1..=100_000).contains(&v) {
-                return Err(Error::Argument(format!("{flag}: value {v}: must be in 1-100000")).into());
-            }
-        }
-        if !(1024..=1 << 30).contains(&max_message_bytes) {
-            return Err(Error::Argument(format!(
-                "--max-message-bytes: value {max_message_bytes}: must be in 1024-2^30"
-            ))
-            .into());
-        }
+        // The core checks the limits' ranges; this only refuses what is no duration at all.
+        let idle_timeout = Duration::try_from_secs_f64(idle_timeout)
+            .map_err(|e| Error::Argument(format!("--idle-timeout: value {idle_timeout}: {e}")))?;
         let config = ServeConfig {
             address,
             token: token_file.as_deref().map(read_token).transpose().map_err(serve)?,
@@ -94,7 +81,7 @@ impl PyServer {
                 worlds_per_connection: max_worlds_per_connection,
                 total_worlds: max_worlds,
                 max_message_bytes,
-                idle_timeout: Duration::from_secs_f64(idle_timeout),
+                idle_timeout,
             },
             access: DataAccess::new(default_scenes, grippers, &allow_paths).map_err(serve)?,
         };

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from r2s2r import _r2s2r
+from r2s2r.envs._core import RESET_OPTIONS
 
 #: The largest message the client accepts, bytes: the server's own default limit.
 MAX_MESSAGE_BYTES: int = _r2s2r.serve_defaults()["max_message_bytes"]
@@ -63,7 +64,7 @@ def _require_client():
         from dm_env_rpc.v1 import dm_env_rpc_pb2, error, tensor_utils
     except ImportError as e:  # pragma: no cover - both are dependencies of r2s2r
         raise ImportError(f"a remote env needs grpcio and dm-env-rpc ({e}): pip install grpcio dm-env-rpc") from e
-    return grpc, _Stream, dm_env_rpc_pb2, error, tensor_utils
+    return grpc, dm_env_rpc_pb2, error, tensor_utils
 
 
 class _Stream:
@@ -116,7 +117,7 @@ def _tensor(tensor_utils, name: str, value) -> Any:
 
 def world_settings(env_id: str, kwargs: Mapping[str, Any]) -> dict[str, Any]:
     """The create-world settings of an env's keyword arguments (None values left to the server)."""
-    _, _, _, _, tensor_utils = _require_client()
+    *_, tensor_utils = _require_client()
     out = {"id": _tensor(tensor_utils, "id", env_id)}
     for name, value in kwargs.items():
         if value is None:
@@ -130,11 +131,10 @@ def world_settings(env_id: str, kwargs: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def grpc_error():
-    """grpc's error class (imported only when a remote env is used)."""
-    import grpc
-
-    return grpc.RpcError
+def _is_array(name: str) -> bool:
+    """Whether observation ``name`` is one of the env's arrays (not reward, info, outcome, spec or
+    a picture)."""
+    return "." not in name and name not in ("reward", "spec") and not name.startswith("render_")
 
 
 def _status(e) -> str:
@@ -156,8 +156,8 @@ class RemoteCore:
         render_mode: str | None = None,
         timeout: float = 30.0,
     ):
-        grpc, connection, pb, error, tensor_utils = _require_client()
-        self._pb, self._error, self._tu = pb, error, tensor_utils
+        grpc, pb, error, tensor_utils = _require_client()
+        self._grpc, self._pb, self._error, self._tu = grpc, pb, error, tensor_utils
         options = [
             ("grpc.max_receive_message_length", MAX_MESSAGE_BYTES),
             ("grpc.max_send_message_length", MAX_MESSAGE_BYTES),
@@ -176,7 +176,7 @@ class RemoteCore:
             ) from None
         metadata = [("authorization", f"Bearer {token}")] if token else None
         self.server = server
-        self._conns = [connection(self._channel, metadata=metadata) for _ in range(int(num_envs))]
+        self._conns = [_Stream(self._channel, metadata=metadata) for _ in range(int(num_envs))]
         self._pool = ThreadPoolExecutor(max_workers=len(self._conns)) if len(self._conns) > 1 else None
         self._worlds: list[str] = []
         self._closed = False
@@ -205,9 +205,8 @@ class RemoteCore:
         self._spec["num_envs"] = len(self._conns)
         # A single-grasp episode's final observation repeats the reset's (the core's rule), so
         # its step asks only for reward, info and outcome and reuses what the reset sent.
-        arrays = {"depth", "segmentation", "intrinsics", "extrinsics", "points", "tsdf", "target"}
         self._repeat = not self._spec["clutter"]
-        small = [u for u in self._requested if self._names[u] not in arrays]
+        small = [u for u in self._requested if not _is_array(self._names[u])]
         self._step_requested = small if self._repeat else self._requested
         self._last: list[dict | None] = [None] * len(self._conns)
         self._logs: list[dict | None] = [None] * len(self._conns)
@@ -217,7 +216,7 @@ class RemoteCore:
             return conn.send(*requests)
         except self._error.DmEnvRpcError as e:
             raise _ERRORS.get(e.code, RuntimeError)(f"server {self.server}: {e.message}") from None
-        except (grpc_error(), StopIteration) as e:
+        except (self._grpc.RpcError, StopIteration) as e:
             raise ConnectionError(f"server {self.server}: the connection failed ({_status(e)})") from None
 
     def _map(self, f, items):
@@ -250,8 +249,8 @@ class RemoteCore:
         indices, seeds = [int(i) for i in indices], [int(s) for s in seeds]
         if len(indices) != len(seeds):
             raise ValueError(f"seeds: {len(seeds)} seeds for {len(indices)} indices {indices}: one seed per index")
-        options = {"scene_index": scene_index, "scene_id": scene_id, "variant": variant, "target": target}
-        options = {k: v for k, v in options.items() if v is not None}
+        given = {"scene_index": scene_index, "scene_id": scene_id, "variant": variant, "target": target}
+        options = {k: v for k, v in given.items() if v is not None}
         settings = {k: _tensor(self._tu, k, v) for k, v in options.items()}
 
         def one(job):
@@ -262,11 +261,7 @@ class RemoteCore:
             obs, info, extra = self._observe(first)
             self._pictures[i] = extra.get("_picture")
             self._last[i] = obs
-            self._logs[i] = {
-                "seed": seed,
-                **{k: options.get(k) for k in ("scene_index", "scene_id", "variant", "target")},
-                "actions": [],
-            }
+            self._logs[i] = {"seed": seed, **given, "actions": []}
             return obs, info
 
         out = self._map(one, list(zip(indices, seeds)))
@@ -276,37 +271,38 @@ class RemoteCore:
         rows = np.asarray(actions, dtype=np.float64)
         if rows.shape != (len(self._conns), 8):
             raise ValueError(f"actions: shape {rows.shape}, expected {(len(self._conns), 8)}")
-
-        def one(i):
-            if self._logs[i] is None:
-                raise RuntimeError("step() before reset(): call reset() first")
-            # The local env clips to [-1, 1]; the protocol refuses values outside the spec's bounds.
-            row = np.where(np.isnan(rows[i]), rows[i], np.clip(rows[i], -1.0, 1.0))
-            request = self._pb.StepRequest(
-                actions={self._action_uid: self._tu.pack_tensor(row)}, requested_observations=self._step_requested
-            )
-            response = self._send(self._conns[i], request)
-            obs, info, outcome = self._observe(response)
-            if self._repeat:
-                obs = {**self._last[i], "reward": obs["reward"]}
-            self._pictures[i] = outcome.pop("_picture", None)
-            self._logs[i]["actions"].append([float(v) for v in rows[i]])
-            outcome["failure_reason"] = outcome["failure_reason"] or None
-            state = response.state
-            return (
-                obs,
-                float(obs["reward"]),
-                state == self._pb.TERMINATED,
-                state == self._pb.INTERRUPTED,
-                {**info, **outcome},
-            )
-
-        out = self._map(one, list(range(len(self._conns))))
+        out = self._map(lambda i: self._step_env(i, rows[i]), list(range(len(self._conns))))
         obs = self._stack([o[0] for o in out])
         reward = np.array([o[1] for o in out], dtype=np.float64)
         terminated = np.array([o[2] for o in out], dtype=bool)
         truncated = np.array([o[3] for o in out], dtype=bool)
         return obs, reward, terminated, truncated, [o[4] for o in out]
+
+    def _step_env(self, i: int, action):
+        """World ``i``'s step with ``action`` (8 floats): observation, reward, terminated,
+        truncated, info; the action is logged for replay."""
+        if self._logs[i] is None:
+            raise RuntimeError("step() before reset(): call reset() first")
+        # The local env clips to [-1, 1]; the protocol refuses values outside the spec's bounds.
+        row = np.where(np.isnan(action), action, np.clip(action, -1.0, 1.0))
+        request = self._pb.StepRequest(
+            actions={self._action_uid: self._tu.pack_tensor(row)}, requested_observations=self._step_requested
+        )
+        response = self._send(self._conns[i], request)
+        obs, info, outcome = self._observe(response)
+        if self._repeat:
+            obs = {**self._last[i], "reward": obs["reward"]}
+        self._pictures[i] = outcome.pop("_picture", None)
+        self._logs[i]["actions"].append([float(v) for v in action])
+        outcome["failure_reason"] = outcome["failure_reason"] or None
+        state = response.state
+        return (
+            obs,
+            float(obs["reward"]),
+            state == self._pb.TERMINATED,
+            state == self._pb.INTERRUPTED,
+            {**info, **outcome},
+        )
 
     def _picture(self, index: int, render: str):
         if self._render != render:
@@ -335,17 +331,9 @@ class RemoteCore:
         for i, ep in enumerate(episodes):
             if ep is None:
                 continue
-            opts = {k: ep.get(k) for k in ("scene_index", "scene_id", "variant", "target")}
-            self.reset([i], [ep["seed"]], **opts)
+            self.reset([i], [ep["seed"]], **{k: ep.get(k) for k in RESET_OPTIONS})
             for a in ep["actions"]:
-                rows = np.zeros((len(self._conns), 8))
-                rows[i] = a
-                self._step_one(i, rows)
-
-    def _step_one(self, i: int, rows) -> None:
-        request = self._pb.StepRequest(actions={self._action_uid: self._tu.pack_tensor(np.clip(rows[i], -1, 1))})
-        self._send(self._conns[i], request)
-        self._logs[i]["actions"].append([float(v) for v in rows[i]])
+                self._step_env(i, np.asarray(a, dtype=np.float64))
 
     def close(self) -> None:
         """Ends the streams and closes the channel: the server frees a connection's worlds when

@@ -40,6 +40,30 @@ pub struct ServeLimits {
     pub idle_timeout: Duration,
 }
 
+impl ServeLimits {
+    /// Checks each limit against its documented range (the CLI's flags name them).
+    pub fn validate(&self) -> Result<(), ServeError> {
+        let bad = |flag: &str, v: String, range: &str| {
+            Err(ServeError::Start(format!("{flag}: value {v}: must be in {range}")))
+        };
+        for (flag, v) in
+            [("--max-worlds-per-connection", self.worlds_per_connection), ("--max-worlds", self.total_worlds)]
+        {
+            if !(1..=100_000).contains(&v) {
+                return bad(flag, v.to_string(), "1-100000");
+            }
+        }
+        if !(1024..=1 << 30).contains(&self.max_message_bytes) {
+            return bad("--max-message-bytes", self.max_message_bytes.to_string(), "1024-2^30");
+        }
+        let idle = self.idle_timeout.as_secs_f64();
+        if !(idle > 0.0 && idle <= 86_400.0) {
+            return bad("--idle-timeout", format!("{idle}"), "(0, 86400] s");
+        }
+        Ok(())
+    }
+}
+
 impl Default for ServeLimits {
     fn default() -> Self {
         ServeLimits {
@@ -176,6 +200,7 @@ struct Slot {
 
 /// Binds `config.address` and serves on a thread of its own until [`ServerHandle::stop`].
 pub fn start(config: ServeConfig) -> Result<ServerHandle, ServeError> {
+    config.limits.validate()?;
     let addr = config
         .address
         .to_socket_addrs()

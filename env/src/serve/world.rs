@@ -250,16 +250,18 @@ impl World {
         }
         let s: EnvSettings = serde_json::from_value(serde_json::Value::Object(json))
             .map_err(|e| ServeError::argument("settings", "given", e.to_string()))?;
-        let [w, h] = s.image_size;
-        let views = s.num_cameras.max(1);
-        let pixels = views.saturating_mul(w).saturating_mul(h);
-        let voxels = s.tsdf_resolution.saturating_pow(3);
-        // Depth or TSDF values and their labels, 4 bytes each, or 16 bytes a point.
-        let bytes = [pixels.saturating_mul(8), voxels.saturating_mul(8), s.points.saturating_mul(16)];
-        let worst = match s.obs_mode.as_str() {
-            "depth" => bytes[0],
-            "tsdf" => bytes[1],
-            _ => bytes[2],
+        let key = serde_json::to_string(&(&s, &grasp)).unwrap_or_default();
+        let params = s.params(grasp)?;
+        let o = &params.obs;
+        // Depth or TSDF values and their labels, 4 bytes each, or 16 bytes a point; every view
+        // the rig could have.
+        let worst = match o.mode {
+            ObsMode::Depth => {
+                let pixels = o.intrinsics.width.saturating_mul(o.intrinsics.height);
+                pixels.saturating_mul(s.num_cameras.max(1)).saturating_mul(8)
+            }
+            ObsMode::Tsdf => o.tsdf_resolution.saturating_pow(3).saturating_mul(8),
+            ObsMode::Pointcloud => o.points.saturating_mul(16),
         };
         if worst > max_bytes {
             return Err(ServeError::argument(
@@ -268,9 +270,7 @@ impl World {
                 format!("more than the server's message limit of {max_bytes} bytes (--max-message-bytes)"),
             ));
         }
-        let key = serde_json::to_string(&(&s, &grasp)).unwrap_or_default();
         let env = cache.sibling(&key, || {
-            let params = s.params(grasp)?;
             let scenes = access.scenes(&s.scenes)?;
             let replica = s.replica.as_deref().map(|r| access.path("replica", r)).transpose()?;
             let gripper_path = access.gripper(&s.gripper)?;

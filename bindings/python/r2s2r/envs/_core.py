@@ -216,10 +216,14 @@ def grasp_action(core, pose, width: float) -> np.ndarray:
     return np.asarray(core.grasp_to_action(m.ravel().tolist(), float(width)), dtype=np.float32)
 
 
+#: The options a reset takes (besides a vector env's ``reset_mask``), local or remote.
+RESET_OPTIONS: tuple[str, ...] = ("scene_index", "scene_id", "variant", "target")
+
+
 def reset_options(options: dict | None) -> dict:
     """Reset options for the core: scene_index, scene_id, variant, target."""
     options = dict(options or {})
-    known = {"scene_index", "scene_id", "variant", "target"}
+    known = set(RESET_OPTIONS)
     unknown = set(options) - known - {"reset_mask"}
     if unknown:
         raise ValueError(f"reset options: unknown keys {sorted(unknown)} (known: {sorted(known)})")
