@@ -126,7 +126,7 @@ pub fn load_scene_dir(dir: &Path) -> Result<Vec<Scene>, SceneError> {
     files.iter().map(|f| load_scene_cached(f, &mut cache)).collect()
 }
 
-fn load_scene_cached(path: &Path, cache: &mut HashMap<PathBuf, Arc<ObjectModel>>) -> Result<Scene, SceneError> {
+fn load_scene_cached(path: &Path, cache: &mut HashMap<ModelKey, Arc<ObjectModel>>) -> Result<Scene, SceneError> {
     let fmt =
         |field: &str, reason: String| SceneError::Format { path: path.to_path_buf(), field: field.into(), reason };
     let bytes = std::fs::read(path).map_err(|e| SceneError::Io { path: path.to_path_buf(), source: e })?;
@@ -143,20 +143,14 @@ fn load_scene_cached(path: &Path, cache: &mut HashMap<PathBuf, Arc<ObjectModel>>
     }
     let file: SceneFile = serde_json::from_value(header).map_err(|e| fmt("(schema)", e.to_string()))?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    let [hx, hy] = file.table.half_extents;
-    if !(hx > 0.0 && hy > 0.0 && hx.is_finite() && hy.is_finite()) {
-        return Err(fmt("table.half_extents", format!("{:?} must be positive", file.table.half_extents)));
-    }
+    // The count first, so that a 10,000-object file is refused before its poses are read.
+    super::validate::check_table(path, &file.table, file.objects.len())?;
     // Validate every field before touching any mesh, so a bad value is reported as itself
     // rather than as a missing file further down.
     let mut poses = Vec::with_capacity(file.objects.len());
     for (i, e) in file.objects.iter().enumerate() {
         let field = |f: &str| format!("objects[{i}].{f}");
-        for (name, v) in [("mass", e.mass), ("friction", e.friction)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(fmt(&field(name), format!("value {v} must be finite and positive")));
-            }
-        }
+        super::validate::check_material(path, i, e.mass, e.friction)?;
         let [x, y, z] = e.pose.position;
         let [qx, qy, qz, qw] = e.pose.quaternion;
         let qn = (qx * qx + qy * qy + qz * qz + qw * qw).sqrt();
@@ -175,12 +169,21 @@ fn load_scene_cached(path: &Path, cache: &mut HashMap<PathBuf, Arc<ObjectModel>>
     let mut objects = Vec::with_capacity(file.objects.len());
     for (i, (e, pose)) in file.objects.into_iter().zip(poses).enumerate() {
         let field = |f: &str| format!("objects[{i}].{f}");
-        let mesh_path = dir.join(&e.mesh);
-        let model = match cache.get(&mesh_path) {
+        // Keyed by the files and every property of the entry: two objects that share a mesh
+        // file but not a mass (or id, category, friction) each keep their own.
+        let key = ModelKey {
+            mesh: dir.join(&e.mesh),
+            parts: dir.join(&e.parts),
+            object: e.object.clone(),
+            category: e.category,
+            mass: e.mass.to_bits(),
+            friction: e.friction.to_bits(),
+        };
+        let model = match cache.get(&key) {
             Some(m) => m.clone(),
             None => {
-                let mesh = read_ply(&mesh_path).map_err(|err| fmt(&field("mesh"), err.to_string()))?;
-                let parts = read_parts_ply(&dir.join(&e.parts)).map_err(|err| fmt(&field("parts"), err.to_string()))?;
+                let mesh = read_ply(&key.mesh).map_err(|err| fmt(&field("mesh"), err.to_string()))?;
+                let parts = read_parts_ply(&key.parts).map_err(|err| fmt(&field("parts"), err.to_string()))?;
                 let m = Arc::new(ObjectModel {
                     id: e.object.clone(),
                     category: e.category,
@@ -189,11 +192,50 @@ fn load_scene_cached(path: &Path, cache: &mut HashMap<PathBuf, Arc<ObjectModel>>
                     mass: e.mass,
                     friction: e.friction,
                 });
-                cache.insert(mesh_path, m.clone());
+                cache.insert(key, m.clone());
                 m
             }
         };
         objects.push(SceneObject { pose, model });
     }
-    Ok(Scene { id: file.id, source: file.source, seed: file.seed, table: file.table, objects })
+    let scene = Scene { id: file.id, source: file.source, seed: file.seed, table: file.table, objects };
+    super::validate::validate_scene(&scene, path)?;
+    Ok(scene)
+}
+
+/// What makes two scene entries the same object model: its files and its properties.
+#[derive(Clone, PartialEq, Eq, Hash)]
+struct ModelKey {
+    mesh: PathBuf,
+    parts: PathBuf,
+    object: String,
+    category: Category,
+    mass: u64,
+    friction: u64,
+}
+
+#[cfg(test)]
+mod test {
+    use std::sync::Arc;
+
+    use super::*;
+    use crate::scene::validate::test::scene;
+
+    #[test]
+    fn regress_objects_sharing_a_mesh_keep_their_own_mass() {
+        // The mesh cache was keyed by the mesh path: the second object got the first's mass.
+        let t = |x| Isometry3::translation(x, 0.0, 0.0);
+        let mut s = scene(&[t(-0.1), t(0.1)]);
+        let mut heavy = (*s.objects[0].model).clone();
+        heavy.mass = 0.7;
+        heavy.friction = 0.3;
+        s.objects[1].model = Arc::new(heavy);
+        s.objects[0].model =
+            Arc::new(ObjectModel { id: s.objects[1].model.id.clone(), ..(*s.objects[0].model).clone() });
+        let dir = tempfile::tempdir().unwrap();
+        let path = save_scene(&s, dir.path()).unwrap();
+        let back = load_scene(&path).unwrap();
+        let got: Vec<_> = back.objects.iter().map(|o| (o.model.id.as_str(), o.model.mass, o.model.friction)).collect();
+        assert_eq!(got, [("cube_0", 0.1, 0.5), ("cube_0", 0.7, 0.3)]);
+    }
 }

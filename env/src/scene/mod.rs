@@ -9,6 +9,10 @@ pub use self::sample::{SceneParams, sample_scene, scene_seed};
 pub use self::scene::{Scene, SceneObject, SceneSource, Table};
 pub use self::scene_set::{generate_scenes, save_scene_dir};
 pub use self::settle::{SettleParams, settle_scene};
+pub use self::validate::{
+    FLOAT_TOLERANCE, FRICTION_RANGE, MASS_RANGE, MAX_OBJECTS, PENETRATION_TOLERANCE, TABLE_HALF_EXTENT_RANGE,
+    validate_scene,
+};
 
 mod error;
 mod format;
@@ -19,3 +23,4 @@ mod sample;
 mod scene;
 mod scene_set;
 mod settle;
+mod validate;
