@@ -183,7 +183,7 @@ fn observation_of(
     if e.shape() != [k, 4, 4] {
         return Err(Error::Argument(format!("extrinsics: shape {:?}, expected ({k}, 4, 4)", e.shape())));
     }
-    let mut obs = Observation { cameras: Vec::new(), depth: Vec::new(), masks: Vec::new() };
+    let mut obs = Observation { cameras: Vec::new(), depth: Vec::new(), masks: Vec::new(), scene: None };
     for v in 0..k {
         let kk: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| i[[v, r, c]]));
         let t: [[f64; 4]; 4] = std::array::from_fn(|r| std::array::from_fn(|c| e[[v, r, c]]));

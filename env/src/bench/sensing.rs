@@ -310,6 +310,7 @@ fn run_tasks(params: &SensingBenchParams, input: &Input) -> Result<Vec<String>, 
             cameras: input.cameras.clone(),
             depth: views.iter().map(|v| v.depth.clone()).collect(),
             masks: views.iter().map(|v| v.mask.clone()).collect(),
+            scene: None,
         };
         let objects = objects.unwrap_or(0);
         // As is (every pixel a point) and with a 3 mm down-sampling, which merges the views' overlap.

@@ -82,6 +82,8 @@ pub fn reconstruct_scene(
     method: &mut ShapeMethod<'_>,
     params: &ReconstructParams,
 ) -> Result<(Scene, ReplicaReport), ReconstructError> {
+    obs.check_depth()?;
+    obs.check_scene(&scene.id, scene.objects.len())?;
     let name = method.name().to_string();
     let mut report = ReplicaReport::default();
     // The method runs on this thread, one object at a time (it may hold a Python model);

@@ -64,6 +64,17 @@ impl NpyArray {
         NpyArray { descr: format!("<U{n}"), shape: shape.to_vec(), data }
     }
 
+    /// The text of a numpy unicode scalar (`<U{n}`), trailing padding removed; `None` for any
+    /// other array or for code points that are not characters.
+    pub fn to_str(&self) -> Option<String> {
+        if !(self.descr.starts_with("<U") && self.shape.is_empty() && self.data.len().is_multiple_of(4)) {
+            return None;
+        }
+        let chars: Option<String> =
+            self.data.chunks_exact(4).map(|c| char::from_u32(u32::from_le_bytes(c.try_into().unwrap()))).collect();
+        chars.map(|t| t.trim_end_matches('\0').to_string())
+    }
+
     /// The `.npy` file bytes (format 1.0, header padded to 64 bytes like numpy's).
     pub fn to_npy(&self) -> Vec<u8> {
         let shape = match self.shape.len() {

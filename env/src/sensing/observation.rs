@@ -59,6 +59,9 @@ pub struct Observation {
     /// Per view, row-major instance ids ([`super::BACKGROUND_ID`], [`super::TABLE_ID`], object
     /// index + 1). These are the exact rendered masks; noise holes do not change them.
     pub masks: Vec<Vec<u16>>,
+    /// Id of the observed scene, when known (every observation `observe` writes carries it; a
+    /// real capture may not): a command given a scene and an observation checks they match.
+    pub scene: Option<String>,
 }
 
 /// Checks that `camera` (number `index`) is usable on `scene`: it must see the table centre and
@@ -90,7 +93,8 @@ pub fn observe_scene(scene: &Scene, params: &ObserveParams) -> Result<Observatio
     let cameras =
         if params.cameras.is_empty() { params.rig.cameras(params.intrinsics)? } else { params.cameras.clone() };
     let renderer = Renderer::new(scene)?;
-    let mut obs = Observation { cameras: Vec::new(), depth: Vec::new(), masks: Vec::new() };
+    let mut obs =
+        Observation { cameras: Vec::new(), depth: Vec::new(), masks: Vec::new(), scene: Some(scene.id.clone()) };
     for (i, cam) in cameras.iter().enumerate() {
         check_camera(&renderer, cam, i)?;
         let view = renderer.render(cam)?;
@@ -156,8 +160,9 @@ impl Observation {
     }
 
     /// The `.npz` bytes: `depth` (K,H,W) float32, `masks` (K,H,W) uint16, `intrinsics` (K,3,3)
-    /// and `extrinsics` (K,4,4, camera-to-world) float64, `format_version` int64. All views must
-    /// share one image size.
+    /// and `extrinsics` (K,4,4, camera-to-world) float64, `format_version` int64, and `scene`
+    /// (a unicode scalar, the observed scene's id) when known. All views must share one image
+    /// size.
     pub fn to_npz_bytes(&self) -> Result<Vec<u8>, SensingError> {
         let k = self.views();
         let (w, h) = self.cameras.first().map_or((0, 0), |c| (c.intrinsics.width, c.intrinsics.height));
@@ -180,13 +185,17 @@ impl Observation {
         let masks: Vec<u16> = self.masks.concat();
         let intr: Vec<f64> = self.cameras.iter().flat_map(|c| c.intrinsics.matrix().into_iter().flatten()).collect();
         let extr: Vec<f64> = self.cameras.iter().flat_map(|c| c.extrinsic_matrix().into_iter().flatten()).collect();
-        npz_bytes(&[
+        let mut arrays = vec![
             ("format_version", NpyArray::from_i64(&[], &[OBSERVATION_FORMAT_VERSION])),
             ("depth", NpyArray::from_f32(&[k, h, w], &depth)),
             ("masks", NpyArray::from_u16(&[k, h, w], &masks)),
             ("intrinsics", NpyArray::from_f64(&[k, 3, 3], &intr)),
             ("extrinsics", NpyArray::from_f64(&[k, 4, 4], &extr)),
-        ])
+        ];
+        if let Some(id) = &self.scene {
+            arrays.push(("scene", NpyArray::from_str(id)));
+        }
+        npz_bytes(&arrays)
     }
 
     /// Writes [`Self::to_npz_bytes`] to `path` atomically.
@@ -226,7 +235,11 @@ impl Observation {
         let iv = typed("intrinsics", get("intrinsics")?.to_f64(), k * 9)?;
         let ev = typed("extrinsics", get("extrinsics")?.to_f64(), k * 16)?;
         let n = h * w;
-        let mut obs = Observation { cameras: Vec::new(), depth: Vec::new(), masks: Vec::new() };
+        let scene = match arrays.iter().find(|(n, _)| n == "scene") {
+            None => None,
+            Some((_, a)) => Some(a.to_str().ok_or_else(|| err("scene: not a unicode scalar".into()))?),
+        };
+        let mut obs = Observation { cameras: Vec::new(), depth: Vec::new(), masks: Vec::new(), scene };
         for i in 0..k {
             let k: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| iv[9 * i + 3 * r + c]));
             let t: [[f64; 4]; 4] = std::array::from_fn(|r| std::array::from_fn(|c| ev[16 * i + 4 * r + c]));
@@ -234,6 +247,96 @@ impl Observation {
             obs.depth.push(dv[i * n..(i + 1) * n].to_vec());
             obs.masks.push(mv[i * n..(i + 1) * n].to_vec());
         }
+        obs.check_depth().map_err(|e| err(e.to_string()))?;
         Ok(obs)
+    }
+
+    /// Checks that every depth value is a measurement (finite, > 0) or 0 (none). An image of
+    /// NaN gave a replica of no objects and exit 0; a real capture that marks holes with NaN
+    /// must write 0 there.
+    pub fn check_depth(&self) -> Result<(), SensingError> {
+        for (v, d) in self.depth.iter().enumerate() {
+            let w = self.cameras.get(v).map_or(1, |c| c.intrinsics.width.max(1));
+            if let Some((i, z)) = d.iter().enumerate().find(|(_, z)| !(z.is_finite() && **z >= 0.0)) {
+                let bad = d.iter().filter(|z| !(z.is_finite() && **z >= 0.0)).count();
+                return Err(SensingError::BadFile {
+                    path: "depth".into(),
+                    reason: format!(
+                        "view {v}, pixel (row {}, column {}): value {z} ({bad} such pixels); depth must be finite and >= 0 m (0 = no measurement)",
+                        i / w,
+                        i % w
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that this observation can be of `scene` (id `scene_id`, `objects` objects): its
+    /// recorded scene id, when it has one, is `scene_id`, and its masks name no object past the
+    /// scene's last.
+    pub fn check_scene(&self, scene_id: &str, objects: usize) -> Result<(), SensingError> {
+        if let Some(id) = self.scene.as_deref().filter(|id| *id != scene_id) {
+            return Err(SensingError::BadFile {
+                path: "scene".into(),
+                reason: format!("the observation is of scene {id:?}, not of {scene_id:?}"),
+            });
+        }
+        let past = |&m: &u16| m != super::BACKGROUND_ID && m != super::TABLE_ID && m as usize > objects;
+        if let Some(m) = self.masks.iter().flatten().find(|m| past(m)) {
+            return Err(SensingError::BadFile {
+                path: "masks".into(),
+                reason: format!(
+                    "instance id {m}, but scene {scene_id:?} has {objects} objects: the observation is of another scene"
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+    use crate::sensing::CameraRig;
+
+    /// One 640 × 480 view of the default rig, depth `z` everywhere, masks `mask` everywhere.
+    fn observation(z: f32, mask: u16, scene: Option<&str>) -> Observation {
+        let cameras = CameraRig::default().cameras(Intrinsics::default()).unwrap()[..1].to_vec();
+        let n = cameras[0].intrinsics.pixels();
+        Observation { cameras, depth: vec![vec![z; n]], masks: vec![vec![mask; n]], scene: scene.map(Into::into) }
+    }
+
+    #[test]
+    fn regress_non_finite_depth_is_refused() {
+        // An all-NaN depth image gave a replica of no objects and exit 0.
+        for z in [f32::NAN, f32::INFINITY, -0.5] {
+            let obs = observation(z, 1, None);
+            let e = obs.check_depth().unwrap_err().to_string();
+            assert!(e.contains("view 0, pixel (row 0, column 0)") && e.contains("307200 such pixels"), "{e}");
+            let dir = tempfile::tempdir().unwrap();
+            let path = dir.path().join("obs.npz");
+            obs.write_npz(&path).unwrap();
+            let e = Observation::read_npz(&path).unwrap_err().to_string();
+            assert!(e.contains("obs.npz") && e.contains("finite"), "{e}");
+        }
+        observation(0.0, 1, None).check_depth().unwrap();
+    }
+
+    #[test]
+    fn regress_observation_of_another_scene_is_refused() {
+        let obs = observation(0.5, 3, Some("test_0001"));
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("obs.npz");
+        obs.write_npz(&path).unwrap();
+        let back = Observation::read_npz(&path).unwrap();
+        assert_eq!(back.scene.as_deref(), Some("test_0001"));
+        back.check_scene("test_0001", 3).unwrap();
+        let e = back.check_scene("test_0000", 3).unwrap_err().to_string();
+        assert!(e.contains("\"test_0001\", not of \"test_0000\""), "{e}");
+        // Without an id (a real capture), the masks still tell: instance 3 in a 2-object scene.
+        let e = observation(0.5, 3, None).check_scene("test_0000", 2).unwrap_err().to_string();
+        assert!(e.contains("instance id 3") && e.contains("has 2 objects"), "{e}");
+        observation(0.5, super::super::TABLE_ID, None).check_scene("test_0000", 2).unwrap();
     }
 }
