@@ -344,7 +344,8 @@ fn npz_round_trip_and_same_bytes() {
     again.write_npz(&path2).unwrap();
     assert_eq!(std::fs::read(&path).unwrap(), std::fs::read(&path2).unwrap(), "same input, different bytes");
     let names: Vec<String> = parse_npz(&std::fs::read(&path).unwrap()).unwrap().into_iter().map(|(n, _)| n).collect();
-    assert_eq!(names, ["format_version", "depth", "masks", "intrinsics", "extrinsics"]);
+    assert_eq!(names, ["format_version", "depth", "masks", "intrinsics", "extrinsics", "scene"]);
+    assert_eq!(back.scene.as_deref(), Some(scene.id.as_str()));
     std::fs::write(&path, b"not a zip").unwrap();
     assert!(Observation::read_npz(&path).unwrap_err().to_string().contains("obs.npz"));
 }

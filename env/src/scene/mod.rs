@@ -9,9 +9,11 @@ pub use self::sample::{SceneParams, sample_scene, scene_seed};
 pub use self::scene::{Scene, SceneObject, SceneSource, Table};
 pub use self::scene_set::{generate_scenes, save_scene_dir};
 pub use self::settle::{SettleParams, settle_scene};
+#[cfg(test)]
+pub(crate) use self::validate::test::scene as test_scene;
 pub use self::validate::{
-    FLOAT_TOLERANCE, FRICTION_RANGE, MASS_RANGE, MAX_OBJECTS, PENETRATION_TOLERANCE, TABLE_HALF_EXTENT_RANGE,
-    validate_scene,
+    FLOAT_TOLERANCE, FRICTION_RANGE, MASS_RANGE, MAX_OBJECTS, PENETRATION_TOLERANCE, REPLICA_PENETRATION_TOLERANCE,
+    TABLE_HALF_EXTENT_RANGE, validate_scene,
 };
 
 mod error;

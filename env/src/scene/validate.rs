@@ -36,6 +36,12 @@ pub const TABLE_HALF_EXTENT_RANGE: [Real; 2] = [0.05, 5.0];
 /// error (1 mm) deep, and the collision hulls sink face vertices by up to 1 mm more.
 pub const PENETRATION_TOLERANCE: Real = 0.002;
 
+/// Deepest overlap accepted in a replica, m. A replica's objects are placed from noisy clouds:
+/// a hull's lowest points carry the sensor's depth noise (SimKinect at 0.6-0.8 m: σ about
+/// 1.5 mm, extremes near 5 mm; test_0000's hull replica has a mug 2.2 mm into the table). The
+/// upside-down mug that panicked rapier was centimetres deep.
+pub const REPLICA_PENETRATION_TOLERANCE: Real = 0.01;
+
 /// Largest gap below an object that still counts as resting on the table or on another object,
 /// m. Settled scenes touch (gaps of a few µm after rounding); replicas are placed from noisy
 /// clouds, whose lowest points lie a few mm above the true surface. A bottle 30 cm up is
@@ -83,9 +89,14 @@ pub(crate) fn check_table(path: &Path, table: &super::Table, objects: usize) -> 
 
 /// Checks where `scene`'s objects stand (the scene was read from `path`): each over the table,
 /// none more than [`PENETRATION_TOLERANCE`] inside the table or another object, and each resting
-/// on the table or, through a chain of touching objects, on something that does.
+/// on the table or, through a chain of touching objects, on something that does. A replica
+/// gets [`REPLICA_PENETRATION_TOLERANCE`] instead.
 pub fn validate_scene(scene: &Scene, path: &Path) -> Result<(), SceneError> {
     check_table(path, &scene.table, scene.objects.len())?;
+    let tolerance = match scene.source {
+        super::SceneSource::Replica { .. } => REPLICA_PENETRATION_TOLERANCE,
+        _ => PENETRATION_TOLERANCE,
+    };
     let [hx, hy] = scene.table.half_extents;
     let n = scene.objects.len();
     let mut boxes = Vec::with_capacity(n);
@@ -104,7 +115,7 @@ pub fn validate_scene(scene: &Scene, path: &Path) -> Result<(), SceneError> {
                 ),
             ));
         }
-        if lo.z < -PENETRATION_TOLERANCE {
+        if lo.z < -tolerance {
             return Err(format_error(
                 path,
                 &field,
@@ -132,8 +143,8 @@ pub fn validate_scene(scene: &Scene, path: &Path) -> Result<(), SceneError> {
                 continue;
             }
             let (pi, pj) = (to_glam_pose(&scene.objects[i].pose), to_glam_pose(&scene.objects[j].pose));
-            let depth = penetration(&pi, si, &pj, sj);
-            if depth > PENETRATION_TOLERANCE {
+            let depth = penetration(&pi, si, &pj, sj, tolerance);
+            if depth > tolerance {
                 let (a, b) = (&scene.objects[i].model.id, &scene.objects[j].model.id);
                 return Err(format_error(
                     path,
@@ -186,20 +197,20 @@ fn pieces(parts: &[crate::mesh::TriMesh]) -> Option<SharedShape> {
 }
 
 /// How deep two posed compounds overlap, m (0 when apart or touching).
-fn penetration(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape) -> Real {
+fn penetration(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape, tolerance: Real) -> Real {
     let depth = |p2: &Pose| match query::contact(p1, s1.as_ref(), p2, s2.as_ref(), 0.0) {
         Ok(Some(c)) => -c.dist as Real,
         _ => 0.0,
     };
     let d = depth(p2);
-    if d > PENETRATION_TOLERANCE
-        || !query::intersection_test(p1, s1.as_ref(), p2, s2.as_ref()).is_ok_and(|t| t.intersecting)
-    {
+    if d > tolerance || !query::intersection_test(p1, s1.as_ref(), p2, s2.as_ref()).is_ok_and(|t| t.intersecting) {
         return d;
     }
     // EPA reports a depth of 0 for two pieces at exactly one place (one object's entry copied
     // onto another's); a shift of a few µm, far below the tolerance, gives it a direction.
-    d.max(depth(&Pose::from_translation(p2.translation + rapier3d::math::Vector::new(3e-6, 2e-6, 1e-6))))
+    let mut shifted = *p2;
+    shifted.translation += rapier3d::math::Vector::new(3e-6, 2e-6, 1e-6);
+    d.max(depth(&shifted))
 }
 
 fn format_error(path: &Path, field: &str, reason: String) -> SceneError {
