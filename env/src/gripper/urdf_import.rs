@@ -12,6 +12,10 @@ use super::{DEFAULT_DENSITY, GripperError, GripperJoint, GripperLink, GripperMan
 use crate::math::{Isometry3, Point3, Real, Translation3, UnitQuaternion, Vector3, to_glam_pose, to_glam_vector};
 use crate::sim::collision_hull;
 
+/// How far past a joint limit the manifest's open or closed value may put a joint, m or rad:
+/// rounding in a written manifest, not a reachable opening.
+const LIMIT_SLACK: Real = 1e-6;
+
 /// Sides of the prism that stands in for a URDF cylinder (parry's cylinder contacts rock).
 const CYLINDER_SIDES: usize = 24;
 
@@ -68,6 +72,30 @@ pub(super) fn import(
             reason: "no link of that name in the URDF".into(),
         })
     };
+    // The manifest's opening and closing drive values must be reachable: within the drive
+    // joint's limits, and each coupled joint's value within its own.
+    for (field, q) in [("open_value", m.open_value), ("closed_value", m.closed_value)] {
+        if let Some(j) = t.joints.iter().find(|j| {
+            let [lo, hi] = j.limits;
+            let v = j.value(q);
+            !(lo - LIMIT_SLACK..=hi + LIMIT_SLACK).contains(&v)
+        }) {
+            return Err(GripperError::BadManifest {
+                path: manifest_path.into(),
+                field,
+                value: q.to_string(),
+                reason: format!(
+                    "puts joint {} at {} (drive joint {}), outside its limits [{}, {}] in {}",
+                    j.name,
+                    j.value(q),
+                    m.drive_joint,
+                    j.limits[0],
+                    j.limits[1],
+                    path.display()
+                ),
+            });
+        }
+    }
     let (tcp_body, tcp_offset) = link_of("tcp_link", &m.tcp_link)?;
     if tcp_body != 0 {
         return Err(GripperError::BadManifest {

@@ -45,6 +45,7 @@ impl UrdfSource {
         let (kept, skipped) = strip_foreign(path, text)?;
         let robot = urdf_rs::read_from_string(&kept)
             .map_err(|e| GripperError::Parse { path: path.into(), message: e.to_string() })?;
+        super::urdf_check::check_robot(path, &robot)?;
         let mut notes = Vec::new();
         for (prefix, names) in skipped {
             let mut shown: Vec<&str> = names.iter().map(String::as_str).collect();
