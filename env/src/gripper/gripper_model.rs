@@ -176,6 +176,9 @@ pub struct GripperModel {
     /// What loading had to say: skipped URDF elements, the arm cut away, a force taken from the
     /// URDF's effort. Empty for a gripper that needed nothing.
     pub notes: Vec<String>,
+    /// SHA-256 (hex) of the files it was loaded from: the URDF, the manifest and every collision
+    /// mesh, in order. Keys of resumable runs include it, so an edited file is never resumed.
+    pub files_digest: String,
     /// `(drive value, width)` samples from closed to open, width increasing.
     width_table: Vec<(Real, Real)>,
 }
@@ -210,6 +213,7 @@ impl GripperModel {
             tcp_link_offset,
             grip_force: 0.0,
             notes,
+            files_digest: String::new(),
             width_table: Vec::new(),
         };
         super::validate::check_geometry(&g, manifest_path)?;

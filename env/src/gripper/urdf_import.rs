@@ -119,6 +119,8 @@ pub(super) fn import(
         fingers[k] = body;
     }
     let local = m.grasp_frame();
+    let files_digest =
+        digest_files([path, manifest_path].into_iter().chain(t.meshes.iter().map(|(_, f)| f.as_path())))?;
     let parts = Parts {
         links: t.links,
         joints: t.joints,
@@ -128,7 +130,24 @@ pub(super) fn import(
         tcp: tcp_offset * local,
         notes,
     };
-    GripperModel::assemble(parts, manifest, manifest_path)
+    let mut g = GripperModel::assemble(parts, manifest, manifest_path)?;
+    g.files_digest = files_digest;
+    Ok(g)
+}
+
+/// SHA-256 (hex) over each file's name and bytes (each length-prefixed), in order.
+fn digest_files<'a>(files: impl Iterator<Item = &'a Path>) -> Result<String, GripperError> {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    for f in files {
+        let bytes = std::fs::read(f).map_err(|source| GripperError::Io { path: f.into(), source })?;
+        let name = f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        h.update((name.len() as u64).to_le_bytes());
+        h.update(name.as_bytes());
+        h.update((bytes.len() as u64).to_le_bytes());
+        h.update(&bytes);
+    }
+    Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
 }
 
 /// `robot` cut to the hand that holds joint `drive` when other joints move too (an arm), with
