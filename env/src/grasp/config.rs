@@ -64,9 +64,59 @@ impl LabelConfig {
         if !(self.object_tsdf_size.is_finite() && self.object_tsdf_size > 0.0) {
             return Err(GraspError::parameter("object_tsdf_size", self.object_tsdf_size, "must be > 0"));
         }
+        if self.object_tsdf_resolution > 1024 {
+            return Err(GraspError::parameter(
+                "object_tsdf_resolution",
+                self.object_tsdf_resolution,
+                "must be in 0-1024",
+            ));
+        }
         self.sampling.validate()?;
         self.labels.validate()?;
         self.trial.validate()?;
+        // The training inputs are rendered after the last trial; their settings are checked
+        // now, so that a bad one fails before the trials instead of leaving a `.partial` behind.
+        self.observe.validate()?;
+        self.tsdf.validate()?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn regress_training_input_settings_are_checked_before_any_trial() {
+        // These were checked only when the inputs were rendered, after every trial had run,
+        // leaving a `.partial` folder behind.
+        let mut bad = Vec::new();
+        let mut c = LabelConfig::default();
+        c.observe.level = 20.0;
+        bad.push(("noise.level", c));
+        let mut c = LabelConfig::default();
+        c.tsdf.size = -1.0;
+        bad.push(("tsdf.size", c));
+        let mut c = LabelConfig::default();
+        c.observe.intrinsics.width = 0;
+        bad.push(("width", c));
+        let mut c = LabelConfig::default();
+        c.object_tsdf_resolution = 5000;
+        bad.push(("object_tsdf_resolution", c));
+        if let NoiseModel::Kinect(p) = &mut bad[0].1.observe.noise {
+            p.focal_length = f64::NAN;
+            bad.push((
+                "kinect.focal_length",
+                LabelConfig {
+                    observe: ObserveParams { level: 1.0, ..bad[0].1.observe.clone() },
+                    ..LabelConfig::default()
+                },
+            ));
+        }
+        for (field, c) in &bad {
+            let e = c.validate().unwrap_err().to_string();
+            assert!(e.contains(field), "{field}: {e}");
+        }
+        LabelConfig::default().validate().unwrap();
     }
 }

@@ -30,7 +30,8 @@ impl Default for GammaParams {
 }
 
 impl GammaParams {
-    fn validate(&self) -> Result<(), SensingError> {
+    /// Checks every knob against its range.
+    pub(crate) fn validate(&self) -> Result<(), SensingError> {
         if !(self.shape.is_finite() && self.shape >= 1.0) {
             return Err(SensingError::parameter("gamma.shape", self.shape, "must be finite and ≥ 1"));
         }

@@ -55,7 +55,8 @@ impl Default for KinectParams {
 }
 
 impl KinectParams {
-    fn validate(&self) -> Result<(), SensingError> {
+    /// Checks every knob against its range.
+    pub(crate) fn validate(&self) -> Result<(), SensingError> {
         for (field, v) in [
             ("kinect.focal_length", self.focal_length),
             ("kinect.baseline", self.baseline),

@@ -49,6 +49,31 @@ impl Default for ObserveParams {
     }
 }
 
+impl ObserveParams {
+    /// Checks every setting that observing checks, without a scene: the cameras (the rig's or
+    /// the explicit ones), the noise model's knobs and the level. A labelling run checks its
+    /// training inputs' settings with this before any trial, not after all of them.
+    pub fn validate(&self) -> Result<(), SensingError> {
+        if self.cameras.is_empty() {
+            for (i, c) in self.rig.cameras(self.intrinsics)?.iter().enumerate() {
+                c.validate(i)?;
+            }
+        } else {
+            for (i, c) in self.cameras.iter().enumerate() {
+                c.validate(i)?;
+            }
+        }
+        if !(0.0..=10.0).contains(&self.level) {
+            return Err(SensingError::parameter("noise.level", self.level, "must be in [0, 10]"));
+        }
+        match &self.noise {
+            NoiseModel::None => Ok(()),
+            NoiseModel::Kinect(p) => p.validate(),
+            NoiseModel::Gamma(p) => p.validate(),
+        }
+    }
+}
+
 /// Posed depth images and instance masks of one scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Observation {

@@ -58,7 +58,8 @@ impl TsdfParams {
         TsdfParams { origin: [centre.x - h, centre.y - h, centre.z - h], size, resolution, ..Default::default() }
     }
 
-    fn validate(&self) -> Result<(), SensingError> {
+    /// Checks every knob against its range.
+    pub fn validate(&self) -> Result<(), SensingError> {
         if !(1..=1024).contains(&self.resolution) {
             return Err(SensingError::parameter("tsdf.resolution", self.resolution, "must be in 1..=1024"));
         }
