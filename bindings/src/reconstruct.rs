@@ -99,9 +99,12 @@ value_class!(
 ///     cache_dir: where convex decompositions are cached.
 ///     metrics_points: surface and volume samples of the shape metrics; 0 = no metrics.
 ///     observe: how a missing observation is made.
+///     allow_fallback: accept a replica in which the method built no object (each fell back
+///         to its convex hull or was left out); otherwise that is an error.
 #[pyfunction]
 #[pyo3(signature = (scene, observation, method, out_dir, model=None, retrieval=None,
-    upsampling_steps=None, threshold=None, cache_dir=None, metrics_points=0, observe=None))]
+    upsampling_steps=None, threshold=None, cache_dir=None, metrics_points=0, observe=None,
+    allow_fallback=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn reconstruct(
     py: Python<'_>,
@@ -116,6 +119,7 @@ pub fn reconstruct(
     cache_dir: Option<PathBuf>,
     metrics_points: usize,
     observe: Option<PyRef<'_, PyObserveParams>>,
+    allow_fallback: bool,
 ) -> PyResult<PyReconstructReport> {
     let method: ReconstructMethod = method.parse().map_err(Error::from)?;
     let mut job = ReplicaJob::new(&scene, method, &out_dir);
@@ -130,6 +134,7 @@ pub fn reconstruct(
     mise.upsampling_steps = upsampling_steps.unwrap_or(mise.upsampling_steps);
     mise.threshold = threshold.unwrap_or(mise.threshold);
     job.params.cache_dir = cache_dir;
+    job.params.allow_fallback = allow_fallback;
     job.metrics_points = metrics_points;
     let mut py_model = model.map(|m| PyModel { model: m, error: Mutex::new(None) });
     let result = run(py, || {

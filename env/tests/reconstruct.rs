@@ -263,3 +263,47 @@ fn bad_input_gets_a_note_and_a_fallback() {
         s => panic!("{s:?}"),
     }
 }
+
+/// A model under which nothing is occupied: MISE finds no surface on any object.
+struct Empty;
+
+impl OccupancyModel for Empty {
+    fn encode(&mut self, _cloud: &[[f32; 3]], _n: &Normalization) {}
+    fn decode(&mut self, points: &[[f32; 3]]) -> Vec<f32> {
+        vec![-100.0; points.len()]
+    }
+}
+
+#[test]
+fn regress_fallbacks_are_named_and_a_replica_of_fallbacks_only_is_an_error() {
+    let scene = default_scene();
+    let obs = observe_scene(&scene, &ObserveParams::default()).unwrap();
+    let learned = |m: &mut Empty, params: &ReconstructParams| {
+        reconstruct_scene(&scene, &obs, &mut ShapeMethod::Learned { name: "convonet".into(), model: m }, params)
+    };
+    // `reconstruct --threshold nan` replaced every object by its hull and called it ConvONet.
+    let nan =
+        ReconstructParams { mise: MiseParams { threshold: f64::NAN, ..Default::default() }, ..Default::default() };
+    let e = learned(&mut Empty, &nan).unwrap_err().to_string();
+    assert!(e.contains("threshold") && e.contains("NaN"), "{e}");
+    let e = learned(&mut Empty, &ReconstructParams::default()).unwrap_err().to_string();
+    let n = scene.objects.len();
+    assert!(e.contains(&format!("convonet built none of the {n} objects")) && e.contains("--allow-fallback"), "{e}");
+    let allow = ReconstructParams { allow_fallback: true, ..Default::default() };
+    let (replica, report) = learned(&mut Empty, &allow).unwrap();
+    assert!(report.methods.iter().all(|m| m.as_deref() == Some("hull")), "{:?}", report.methods);
+    assert!(replica.objects.iter().all(|o| o.model.id.contains("_hull_")), "each fallback is named in its id");
+    assert!(report.notes.iter().all(|n| n.contains("fell back to the convex hull")), "{:?}", report.notes);
+}
+
+#[test]
+fn regress_replicas_pass_the_scene_validator() {
+    // Replicas are loaded like any scene (label, evaluate): their placement from noisy clouds
+    // must stay within the validator's tolerances.
+    let scene = default_scene();
+    let observe =
+        ObserveParams { noise: r2s2r_env::sensing::NoiseModel::Kinect(Default::default()), ..ObserveParams::default() };
+    let obs = observe_scene(&scene, &observe).unwrap();
+    let (replica, _) = reconstruct_scene(&scene, &obs, &mut ShapeMethod::Hull, &Default::default()).unwrap();
+    r2s2r_env::scene::validate_scene(&replica, Path::new("replica.json")).unwrap();
+}

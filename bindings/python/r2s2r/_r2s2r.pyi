@@ -479,6 +479,7 @@ def reconstruct(
     cache_dir: _Path | None = None,
     metrics_points: int = 0,
     observe: ObserveParams | None = None,
+    allow_fallback: bool = False,
 ) -> ReconstructReport: ...
 def training_samples(
     scenes: _Path, observe: ObserveParams, cloud_points: int | None = None, query_points: int | None = None

@@ -64,6 +64,7 @@ def reconstruct(
     noise: str = "kinect",
     level: float = 1.0,
     seed: int = 0,
+    allow_fallback: bool = False,
 ) -> dict:
     """Build the replica of ``scene`` (Algorithm 1) and write it to ``out_dir`` in the scene format.
 
@@ -73,8 +74,10 @@ def reconstruct(
     ``checkpoint``, default the shipped one), ``retrieval`` (database: the objects of
     ``train_scenes``, or ``per_category`` train-split objects per category), ``gt`` or ``hull``.
     ``upsampling_steps`` and ``threshold`` (MISE) default to the core's. With ``metrics_points``
-    > 0 each object is scored against the ground truth. Returns the :class:`ReconstructReport`
-    as a dict (replica path, notes, seconds, per object).
+    > 0 each object is scored against the ground truth. A replica in which the method built no
+    object (each fell back to its convex hull or was left out) is an error unless
+    ``allow_fallback``; each object's ``method`` in the report says what built it. Returns the
+    :class:`ReconstructReport` as a dict (replica path, notes, seconds, per object).
     """
     if method not in METHODS:
         raise ValueError(f"method: unknown value {method!r} (expected one of {', '.join(METHODS)})")
@@ -96,6 +99,7 @@ def reconstruct(
         cache_dir=None if cache_dir is None else os.fspath(cache_dir),
         metrics_points=int(metrics_points),
         observe=observe_params(noise=noise, level=level, seed=seed),
+        allow_fallback=bool(allow_fallback),
     )
     return report.to_dict()
 

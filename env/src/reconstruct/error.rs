@@ -40,6 +40,19 @@ pub enum ReconstructError {
         /// Why.
         reason: String,
     },
+    /// The method built no object of the replica: each fell back to its convex hull or was
+    /// left out, so the replica would be the hull baseline under the method's name.
+    #[error(
+        "{method} built none of the {objects} objects (each fell back to its convex hull or was left out; first: {first}); allow_fallback (--allow-fallback) accepts such a replica"
+    )]
+    NothingBuilt {
+        /// The method asked for.
+        method: String,
+        /// Objects in the observed scene.
+        objects: usize,
+        /// The first object's note: why it fell back.
+        first: String,
+    },
     /// A mesh operation failed.
     #[error(transparent)]
     Mesh(#[from] MeshError),

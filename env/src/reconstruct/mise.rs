@@ -46,7 +46,9 @@ impl MiseParams {
         1.0 + self.padding
     }
 
-    fn validate(&self) -> Result<(), ReconstructError> {
+    /// Checks every knob against its range: a NaN threshold is refused here, for the whole
+    /// run, instead of failing each object into its convex hull.
+    pub fn validate(&self) -> Result<(), ReconstructError> {
         fn bad(f: &str, v: impl std::fmt::Display, r: &str) -> ReconstructError {
             ReconstructError::parameter(f, v, r)
         }

@@ -28,6 +28,9 @@ pub struct ReconstructParams {
     /// 128³ isosurface has 10⁵-6·10⁵; at 20 000 the simplified mesh scored IoU ≥ 0.996 against
     /// it on every test object, and replica files are ten times smaller.
     pub max_faces: usize,
+    /// Accept a replica in which the method built no object, each having fallen back to its
+    /// convex hull or been left out (default false: that is an error, [`ReconstructError::NothingBuilt`]).
+    pub allow_fallback: bool,
 }
 
 impl Default for ReconstructParams {
@@ -38,9 +41,13 @@ impl Default for ReconstructParams {
             decomposition: DecompositionParams::default(),
             cache_dir: None,
             max_faces: 20_000,
+            allow_fallback: false,
         }
     }
 }
+
+/// The method name of a fallback: the convex hull of the object's cloud.
+const HULL: &str = "hull";
 
 /// What happened to each object, beside the replica.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -49,6 +56,9 @@ pub struct ReplicaReport {
     pub cloud_points: Vec<usize>,
     /// Per source object: its index in the replica, or `None` if it was left out.
     pub replica_index: Vec<Option<usize>>,
+    /// Per source object: the method that built its shape (the method asked for, or `hull`
+    /// where it fell back), or `None` if it was left out.
+    pub methods: Vec<Option<String>>,
     /// Warnings and fallbacks, also recorded in the replica's source.
     pub notes: Vec<String>,
     /// Occupancy queries made by MISE, over all objects.
@@ -84,6 +94,9 @@ pub fn reconstruct_scene(
 ) -> Result<(Scene, ReplicaReport), ReconstructError> {
     obs.check_depth()?;
     obs.check_scene(&scene.id, scene.objects.len())?;
+    if let ShapeMethod::Learned { .. } = method {
+        params.mise.validate()?;
+    }
     let name = method.name().to_string();
     let mut report = ReplicaReport::default();
     // The method runs on this thread, one object at a time (it may hold a Python model);
@@ -98,9 +111,17 @@ pub fn reconstruct_scene(
         let finished = worker.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
         shaped.map(|()| finished)
     })?;
+    let built = report.methods.iter().flatten().filter(|m| **m == name).count();
+    if built == 0 && !scene.objects.is_empty() && !params.allow_fallback {
+        return Err(ReconstructError::NothingBuilt {
+            method: name,
+            objects: scene.objects.len(),
+            first: report.notes.first().cloned().unwrap_or_default(),
+        });
+    }
     let mut finished = finished.into_iter();
     let mut objects = Vec::new();
-    for (src, slot) in scene.objects.iter().zip(report.replica_index.iter_mut()) {
+    for ((src, slot), made_by) in scene.objects.iter().zip(report.replica_index.iter_mut()).zip(&report.methods) {
         if slot.is_none() {
             continue;
         }
@@ -116,7 +137,8 @@ pub fn reconstruct_scene(
         let density = src.model.mass / src.model.mesh.volume().max(1e-12);
         let hash = mesh.content_hash();
         let model = ObjectModel {
-            id: format!("{}_{name}_{}", src.model.id, &hash[..8.min(hash.len())]),
+            // Named after the method that built it: a fallback's id says `hull`.
+            id: format!("{}_{}_{}", src.model.id, made_by.as_deref().unwrap_or(&name), &hash[..8.min(hash.len())]),
             category: src.category(),
             mass: (density * mesh.volume()).max(1e-4),
             friction: src.model.friction,
@@ -168,6 +190,7 @@ fn shape_objects(
         let mut note = |s: String| report.notes.push(format!("object {i} ({}): {s}", src.model.id));
         if let ShapeMethod::GroundTruth = method {
             report.replica_index.push(Some(i));
+            report.methods.push(Some(method.name().to_string()));
             continue;
         }
         let verdict = check_cloud(&cloud.points, &params.check)?;
@@ -176,6 +199,7 @@ fn shape_objects(
             CloudVerdict::Skip(why) => {
                 note(why);
                 report.replica_index.push(None);
+                report.methods.push(None);
                 continue;
             }
             CloudVerdict::Use { points, note: n } => {
@@ -185,27 +209,29 @@ fn shape_objects(
                 points
             }
         };
-        let (mesh_w, center) = match method {
+        let asked = method.name().to_string();
+        let (mesh_w, center, made_by) = match method {
             ShapeMethod::GroundTruth => unreachable!("handled above"),
-            ShapeMethod::Hull => (convex_hull(&points)?, None),
+            ShapeMethod::Hull => (convex_hull(&points)?, None, asked),
             ShapeMethod::Retrieval(db) => match db.fit(src.category(), &points) {
-                Some((mesh, _, _)) => (mesh, None),
+                Some((mesh, _, _)) => (mesh, None, asked),
                 None => {
-                    note(format!("no {} in the retrieval database: used the convex hull", src.category()));
-                    (convex_hull(&points)?, None)
+                    note(format!("no {} in the retrieval database: fell back to the convex hull", src.category()));
+                    (convex_hull(&points)?, None, HULL.into())
                 }
             },
             ShapeMethod::Learned { model, .. } => match reconstruct_object_mesh(&points, &mut **model, &params.mise) {
                 Ok(r) => {
                     report.evaluated += r.evaluated;
-                    (r.mesh, Some(r.normalization.center))
+                    (r.mesh, Some(r.normalization.center), asked)
                 }
                 Err(e) => {
-                    note(format!("{e}: used the convex hull"));
-                    (convex_hull(&points)?, None)
+                    note(format!("{e}: fell back to the convex hull"));
+                    (convex_hull(&points)?, None, HULL.into())
                 }
             },
         };
+        report.methods.push(Some(made_by));
         report.seconds.shape += lap();
         report.replica_index.push(Some(i));
         // A closed channel means the worker panicked; the caller's join re-raises that.

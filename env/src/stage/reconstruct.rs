@@ -142,6 +142,10 @@ pub struct ObjectScore {
     pub cloud_points: usize,
     /// Whether the replica holds it.
     pub in_replica: bool,
+    /// The method that built its replica: the one asked for, or `hull` where it fell back
+    /// (absent when left out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method: Option<String>,
     /// Chamfer-L1 in units of the object's largest extent (with metrics; NaN when left out).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chamfer_l1: Option<f64>,
@@ -248,6 +252,7 @@ fn score_objects(
                 category: o.category().to_string(),
                 cloud_points: report.cloud_points[i],
                 in_replica: report.replica_index[i].is_some(),
+                method: report.methods[i].clone(),
                 chamfer_l1: None,
                 iou: None,
                 fscore_1pct: None,

@@ -30,6 +30,11 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--threshold", type=float, default=None, help="occupancy probability of the surface (default 0.2)")
     p.add_argument("--cache", default=None, help="convex decomposition cache directory")
+    p.add_argument(
+        "--allow-fallback",
+        action="store_true",
+        help="accept a replica in which the method built no object (each fell back to its convex hull)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed (reconstruction itself is deterministic; default 0)")
     p.add_argument("--out", required=True, help="REPLICA.json to write (meshes go beside it, in meshes/)")
     p.set_defaults(run=run)
@@ -53,6 +58,7 @@ def run(args) -> int:
         threshold=args.threshold,
         cache_dir=args.cache,
         seed=args.seed,
+        allow_fallback=args.allow_fallback,
     )
     written = r["replica"]
     if os.path.abspath(written) != os.path.abspath(args.out):
