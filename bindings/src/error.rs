@@ -137,7 +137,9 @@ impl From<Error> for PyErr {
         match e {
             Error::Argument(m) => PyValueError::new_err(m),
             Error::Serve(e) => PyValueError::new_err(e.to_string()),
-            Error::Panic(m) => R2S2RError::new_err(format!("internal error (please report): {m}")),
+            Error::Panic(m) => R2S2RError::new_err(format!(
+                "internal error: r2s2r panicked, which is a bug; please report it with the call and the input files that caused it: {m}"
+            )),
             Error::Scene(SceneError::BadParameter { .. })
             | Error::Object(ObjectError::UnknownCategory(_) | ObjectError::UnknownUpAxis(_))
             | Error::Reconstruct(ReconstructError::BadParameter { .. })

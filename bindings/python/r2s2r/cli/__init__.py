@@ -80,6 +80,10 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.run(args) or 0)
     except (ValueError, FileNotFoundError, R2S2RError) as e:
         print(f"r2s2r {args.verb}: error: {e}", file=sys.stderr)
+        if str(e).startswith("internal error"):
+            # A bug: name the input that caused it, so that the report can reproduce it.
+            line = " ".join(sys.argv[1:] if argv is None else argv)
+            print(f"r2s2r {args.verb}: the input that caused it: r2s2r {line}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"r2s2r {args.verb}: interrupted", file=sys.stderr)
