@@ -10,26 +10,14 @@ import torch
 from r2s2r_agents.cgn.dataset import TABLE_ID, crop_mask, subsample
 from r2s2r_agents.cgn.model import CGNConfig, ContactGraspNet
 from r2s2r_agents.cgn.train import FORMAT, VERSION
+from r2s2r_agents.checkpoint import build_network, read_checkpoint
 
 
 def load(path: str | os.PathLike) -> ContactGraspNet:
     """The network of a checkpoint written by :func:`agents.cgn.train.train`, in eval mode."""
     path = os.fspath(path)
-    try:
-        ckpt = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as e:
-        raise ValueError(f"{path}: not a readable torch checkpoint ({type(e).__name__}: {e})") from e
-    if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
-        fmt = ckpt.get("format") if isinstance(ckpt, dict) else type(ckpt).__name__
-        raise ValueError(f"{path}: field format: {fmt!r}, expected {FORMAT!r}")
-    if ckpt.get("version") != VERSION:
-        raise ValueError(f"{path}: field version: {ckpt.get('version')!r}, expected {VERSION}")
-    try:
-        net = ContactGraspNet(CGNConfig.from_dict(ckpt["config"]))
-        net.load_state_dict(ckpt["state_dict"])
-    except (KeyError, TypeError, RuntimeError) as e:
-        raise ValueError(f"{path}: field config/state_dict: does not build the network ({e})") from e
-    return net.eval()
+    ckpt = read_checkpoint(path, "cgn", fmt=FORMAT, version=VERSION)
+    return build_network(path, lambda c: ContactGraspNet(CGNConfig.from_dict(c)), ckpt)
 
 
 def _nms(tcp: np.ndarray, order: np.ndarray, distance: float, limit: int) -> np.ndarray:

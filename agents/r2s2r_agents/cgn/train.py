@@ -17,6 +17,7 @@ import torch
 from r2s2r_agents.cgn.dataset import load_targets, sample
 from r2s2r_agents.cgn.loss import LossConfig, cgn_loss
 from r2s2r_agents.cgn.model import CGNConfig, ContactGraspNet, gather
+from r2s2r_agents.checkpoint import check_loss, check_training
 from r2s2r_agents.progress import progress as show
 from r2s2r_agents.report import save_torch_atomic
 
@@ -91,6 +92,7 @@ def save_checkpoint(path: str, net: ContactGraspNet, args: TrainArgs, extra: dic
 def train(args: TrainArgs) -> dict:
     """Fit a network on ``args.labels`` and save it to ``args.out``; returns the loss history,
     seconds, checkpoint path and final metrics."""
+    check_training(args.steps, args.lr, batch=args.batch)
     torch.manual_seed(args.seed)
     torch.set_num_threads(args.threads)
     rng = np.random.default_rng(args.seed)
@@ -114,6 +116,7 @@ def train(args: TrainArgs) -> dict:
         out = net(batch["points"])
         target = at_predictions(batch, out["idx"])
         losses = cgn_loss(out, target, args.loss, cfg.width_bins, cfg.max_width)
+        check_loss(losses["loss"], step)
         opt.zero_grad()
         losses["loss"].backward()
         opt.step()

@@ -75,9 +75,25 @@ def add_parser(sub) -> None:
 
 def run_convonet(args) -> int:
     from r2s2r import scenes
+    from r2s2r_agents.checkpoint import check_config, check_training
     from r2s2r_agents.convonet.model import ConvONetConfig
     from r2s2r_agents.convonet.train import TrainArgs, train
 
+    # Before any scene is generated or sample rendered: a bad setting is refused in a second.
+    check_training(
+        args.steps,
+        args.lr,
+        batch=args.batch,
+        observations=args.observations,
+        val_every=args.val_every,
+        count=args.count,
+        threads=args.threads,
+    )
+    check_config(
+        "train convonet",
+        "convonet",
+        {"plane_resolution": args.plane_resolution, "unet_depth": args.unet_depth, "unet_filters": args.unet_filters},
+    )
     cache = args.cache or os.path.join(os.path.expanduser("~"), ".cache", "r2s2r", "convonet")
     scene_dir = args.scenes
     if scene_dir is None:
@@ -108,8 +124,10 @@ def run_convonet(args) -> int:
 
 
 def run_grasp_network(args) -> int:
+    from r2s2r_agents.checkpoint import check_training
     from r2s2r_agents.pipeline import trainer as network_trainer
 
+    check_training(args.steps, args.lr)
     for f in args.labels:
         if not os.path.exists(f):
             raise FileNotFoundError(f"labels: {f} does not exist")

@@ -7,16 +7,16 @@ import os
 import numpy as np
 import torch
 
+from r2s2r_agents.checkpoint import build_network, read_checkpoint
 from r2s2r_agents.convonet.model import ConvONet, ConvONetConfig
 
 
 def load(path: str | os.PathLike) -> ConvONet:
-    """Read a checkpoint written by ``agents.convonet.train``."""
-    ckpt = torch.load(os.fspath(path), map_location="cpu", weights_only=True)
-    net = ConvONet(ConvONetConfig(**ckpt["config"]))
-    net.load_state_dict(ckpt["state_dict"])
-    net.eval()
-    return net
+    """Read a checkpoint written by ``agents.convonet.train``; a malformed one is a
+    :class:`~r2s2r_agents.checkpoint.CheckpointError` (its config is bounded before the network is built)."""
+    p = os.fspath(path)
+    ckpt = read_checkpoint(p, "convonet")
+    return build_network(p, lambda c: ConvONet(ConvONetConfig(**c)), ckpt)
 
 
 class ConvONetOccupancy:

@@ -25,6 +25,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from r2s2r_agents.checkpoint import check_config, check_loss, check_training
 from r2s2r_agents.convonet.model import ConvONet, ConvONetConfig
 from r2s2r_agents.progress import progress as show
 from r2s2r_agents.report import save_torch_atomic, write_atomic
@@ -93,6 +94,8 @@ def progress(step: int, total: int, msg: str, t0: float) -> None:
 
 
 def train(args: TrainArgs) -> dict:
+    check_training(args.steps, args.lr, batch=args.batch, observations=args.observations, val_every=args.val_every)
+    check_config("train --config", "convonet", args.config.to_dict())
     torch.manual_seed(args.seed)
     torch.set_num_threads(args.threads)
     rng = np.random.default_rng(args.seed)
@@ -132,6 +135,7 @@ def train(args: TrainArgs) -> dict:
             p, cl = p @ turn, cl @ turn
         logits = net(p, cl)
         loss = F.binary_cross_entropy_with_logits(logits, o, reduction="none").sum(-1).mean()
+        check_loss(loss, step)
         opt.zero_grad()
         loss.backward()
         opt.step()

@@ -28,6 +28,7 @@ import torch.nn.functional as F
 from r2s2r import _r2s2r
 from r2s2r._r2s2r import TABLE_ID
 
+from r2s2r_agents.checkpoint import build_network, read_checkpoint
 from r2s2r_agents.vgn.dataset import quaternion_to_rotation
 from r2s2r_agents.vgn.model import VGN, VGNConfig
 
@@ -35,12 +36,8 @@ from r2s2r_agents.vgn.model import VGN, VGNConfig
 def load(path: str | os.PathLike) -> VGN:
     """A trained VGN (eval mode) from a checkpoint written by ``train``."""
     p = os.fspath(path)
-    ckpt = torch.load(p, map_location="cpu", weights_only=True)
-    if not isinstance(ckpt, dict) or ckpt.get("format") != "r2s2r-vgn" or ckpt.get("version") != 1:
-        raise ValueError(f"{p}: field format: not an r2s2r-vgn version 1 checkpoint")
-    net = VGN(VGNConfig.from_dict(ckpt["config"]))
-    net.load_state_dict(ckpt["state_dict"])
-    return net.eval()
+    ckpt = read_checkpoint(p, "vgn", fmt="r2s2r-vgn", version=1)
+    return build_network(p, lambda c: VGN(VGNConfig.from_dict(c)), ckpt)
 
 
 def gaussian_smooth(vol: np.ndarray, sigma: float = 1.0) -> np.ndarray:

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import torch
 
+from r2s2r_agents.checkpoint import check_loss, check_training
 from r2s2r_agents.progress import progress as show
 from r2s2r_agents.report import save_torch_atomic
 from r2s2r_agents.vgn.dataset import VGNDataset, collate
@@ -44,8 +45,7 @@ def progress(step: int, total: int, msg: str, t0: float) -> None:
 
 def train(args: TrainArgs) -> dict:
     """Fit VGN to ``args.labels`` and write the checkpoint ``args.out``; returns the loss history and timing."""
-    if args.steps < 1 or args.batch < 1:
-        raise ValueError(f"steps, batch: {args.steps}, {args.batch}: both must be >= 1")
+    check_training(args.steps, args.lr, batch=args.batch)
     torch.manual_seed(args.seed)
     torch.set_num_threads(args.threads)
     torch.use_deterministic_algorithms(True)
@@ -78,6 +78,7 @@ def train(args: TrainArgs) -> dict:
             batch = {k: v[torch.from_numpy(idx)] for k, v in fixed.items()}
         q, quat, w = net(batch["grid"])
         loss, parts = vgn_loss(q, quat, w, batch, negatives=args.negatives, pos_weight=args.pos_weight)
+        check_loss(loss, step)
         opt.zero_grad()
         loss.backward()
         opt.step()
