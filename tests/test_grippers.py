@@ -110,6 +110,6 @@ def test_import_refuses_to_replace_a_folder_that_is_not_a_gripper(tmp_path):
     theirs = tmp_path / "theirs"
     theirs.mkdir()
     (theirs / "notes.txt").write_text("keep me")
-    with pytest.raises(ValueError, match="not a gripper folder"):
+    with pytest.raises(FileExistsError, match="did not write.*--overwrite"):
         grippers.import_urdf(urdf, theirs)
     assert (theirs / "notes.txt").read_text() == "keep me"

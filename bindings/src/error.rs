@@ -1,10 +1,11 @@
 //! The one place where core errors become Python exceptions.
 
-use pyo3::exceptions::{PyException, PyFileNotFoundError, PyKeyboardInterrupt, PyValueError};
+use pyo3::exceptions::{PyException, PyFileExistsError, PyFileNotFoundError, PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use r2s2r_env::env::EnvError;
 use r2s2r_env::grasp::GraspError;
 use r2s2r_env::gripper::GripperError;
+use r2s2r_env::io::OutputError;
 use r2s2r_env::mesh::MeshError;
 use r2s2r_env::objects::ObjectError;
 use r2s2r_env::reconstruct::ReconstructError;
@@ -44,6 +45,8 @@ pub enum Error {
     Reconstruct(ReconstructError),
     /// The env server could not start, or refused a request.
     Serve(ServeError),
+    /// An output would replace what r2s2r did not write, or an input.
+    Output(OutputError),
     /// A bad argument from Python.
     Argument(String),
     /// Rust panicked: a bug, reported rather than crashing the interpreter.
@@ -52,7 +55,10 @@ pub enum Error {
 
 impl From<SceneError> for Error {
     fn from(e: SceneError) -> Self {
-        Error::Scene(e)
+        match e {
+            SceneError::Output(x) => Error::Output(x),
+            other => Error::Scene(other),
+        }
     }
 }
 impl From<ObjectError> for Error {
@@ -123,6 +129,7 @@ impl From<StageError> for Error {
             StageError::Grasp(x) => x.into(),
             StageError::Sim(x) => Error::Sim(x),
             StageError::Gripper(x) => Error::Gripper(x),
+            StageError::Output(x) => Error::Output(x),
             e @ StageError::Argument { .. } => Error::Argument(e.to_string()),
         }
     }
@@ -136,6 +143,12 @@ impl From<Error> for PyErr {
     fn from(e: Error) -> PyErr {
         match e {
             Error::Argument(m) => PyValueError::new_err(m),
+            Error::Output(ref o @ OutputError::IsInput { .. }) => PyValueError::new_err(o.to_string()),
+            Error::Output(OutputError::Io { ref source, .. }) if is_not_found(source) => {
+                PyFileNotFoundError::new_err(e_to_string(&e))
+            }
+            Error::Output(OutputError::Io { .. }) => R2S2RError::new_err(e_to_string(&e)),
+            Error::Output(ref o) => PyFileExistsError::new_err(o.to_string()),
             Error::Serve(e) => PyValueError::new_err(e.to_string()),
             Error::Panic(m) => R2S2RError::new_err(format!("internal error (please report): {m}")),
             Error::Scene(SceneError::BadParameter { .. })
@@ -179,6 +192,7 @@ fn e_to_string(e: &Error) -> String {
         Error::Env(x) => x.to_string(),
         Error::Reconstruct(x) => x.to_string(),
         Error::Serve(x) => x.to_string(),
+        Error::Output(x) => x.to_string(),
         Error::Argument(x) | Error::Panic(x) => x.clone(),
     }
 }

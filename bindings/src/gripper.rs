@@ -28,7 +28,7 @@ value_class!(
 /// writes the hand's URDF and a manifest derived by forward kinematics. Every other argument
 /// overrides one derived manifest field.
 #[pyfunction]
-#[pyo3(signature = (urdf, out, root=None, packages=None, name=None, tcp_xyz=None, approach_axis=None,
+#[pyo3(signature = (urdf, out, root=None, packages=None, overwrite=false, name=None, tcp_xyz=None, approach_axis=None,
     closing_axis=None, open_value=None, closed_value=None, max_width=None, force=None, finger_links=None))]
 #[allow(clippy::too_many_arguments)]
 fn import_gripper(
@@ -37,6 +37,7 @@ fn import_gripper(
     out: PathBuf,
     root: Option<String>,
     packages: Option<std::collections::BTreeMap<String, PathBuf>>,
+    overwrite: bool,
     name: Option<String>,
     tcp_xyz: Option<[f64; 3]>,
     approach_axis: Option<[f64; 3]>,
@@ -59,7 +60,8 @@ fn import_gripper(
         force_limit: force,
         finger_links,
     };
-    run(py, move || Ok(run_import(&urdf, &out, root.as_deref(), &packages, &overrides)?)).map(PyGripperImport)
+    run(py, move || Ok(run_import(&urdf, &out, overwrite, root.as_deref(), &packages, &overrides)?))
+        .map(PyGripperImport)
 }
 
 /// Draws `gripper` open and closed (front and side, TCP and axes) and writes the PNG `out`.

@@ -48,6 +48,10 @@ fn constants(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CLOUD_COLLISION_POINTS", r2s2r_env::sim::CLOUD_COLLISION_POINTS)?;
     m.add("MAX_OBJECTS", scenes.max_objects)?;
     m.add("GRIPPER_PICTURE_SIZE", r2s2r_env::gripper::GRIPPER_PICTURE_SIZE)?;
+    m.add("MAX_SCENE_COUNT", stage::MAX_SCENE_COUNT)?;
+    m.add("MAX_CAMERAS", sensing::MAX_CAMERAS)?;
+    m.add("MAX_NAME_LEN", r2s2r_env::io::MAX_NAME_LEN)?;
+    m.add("ALLOW_PATHS_VAR", r2s2r_env::io::ALLOW_PATHS_VAR)?;
     Ok(())
 }
 

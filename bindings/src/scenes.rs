@@ -74,9 +74,10 @@ impl PyScene {
 /// Samples `count` scenes of `split` ("train" or "test") into the folder `out`, written whole
 /// or not at all; the same seed gives the same bytes. `object_seed` is the object set's seed,
 /// `min_objects` and `max_objects` bound the objects per scene (default: the core's). Returns
-/// the scenes' summaries.
+/// the scenes' summaries. An existing `out` is replaced only when it is empty or an earlier
+/// output of `scenes generate`, unless `overwrite`.
 #[pyfunction]
-#[pyo3(signature = (split, count, seed, out, object_seed=0, min_objects=None, max_objects=None))]
+#[pyo3(signature = (split, count, seed, out, object_seed=0, min_objects=None, max_objects=None, overwrite=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn generate_scenes(
     py: Python<'_>,
@@ -87,6 +88,7 @@ pub fn generate_scenes(
     object_seed: u64,
     min_objects: Option<usize>,
     max_objects: Option<usize>,
+    overwrite: bool,
 ) -> PyResult<Vec<PySceneSummary>> {
     let split: Split = split.parse().map_err(Error::Argument)?;
     let mut params = SceneParams::default();
@@ -94,7 +96,7 @@ pub fn generate_scenes(
     params.max_objects = max_objects.unwrap_or(params.max_objects);
     let out = run(py, move || {
         let bar = progress(count, "scenes");
-        let s = generate_scene_dir(split, count, seed, object_seed, &params, &out, &|| bar.inc(1))?;
+        let s = generate_scene_dir(split, count, seed, object_seed, &params, &out, overwrite, &|| bar.inc(1))?;
         bar.finish_and_clear();
         Ok(s)
     })?;
@@ -102,16 +104,25 @@ pub fn generate_scenes(
 }
 
 /// Rearranges every scene in the folder `src` (same objects, new poses, settled again) into
-/// the folder `out`, written whole or not at all. Returns the new scenes' summaries.
+/// the folder `out`, written whole or not at all; `out` may not be or hold `src`, and replaces
+/// only an earlier output of `scenes rearrange` unless `overwrite`. Returns the new scenes'
+/// summaries.
 #[pyfunction]
-pub fn rearrange_scenes(py: Python<'_>, src: PathBuf, seed: u64, out: PathBuf) -> PyResult<Vec<PySceneSummary>> {
+#[pyo3(signature = (src, seed, out, overwrite=false))]
+pub fn rearrange_scenes(
+    py: Python<'_>,
+    src: PathBuf,
+    seed: u64,
+    out: PathBuf,
+    overwrite: bool,
+) -> PyResult<Vec<PySceneSummary>> {
     let out = run(py, move || {
         let bar = progress(0, "rearrange");
         let tick = |k: usize, n: usize| {
             bar.set_length(n as u64);
             bar.set_position(k as u64);
         };
-        let s = rearrange_scene_dir(&src, seed, &out, &tick)?;
+        let s = rearrange_scene_dir(&src, seed, &out, overwrite, &tick)?;
         bar.finish_and_clear();
         Ok(s)
     })?;

@@ -72,7 +72,7 @@ fn an_arm_plus_hand_urdf_imports_to_its_hand() {
     assert!(d.notes.iter().any(|n| n.contains("below link palm")), "{:?}", d.notes);
 
     let out = tmp.path().join("toy_gripper");
-    let r = import_gripper(&urdf, &out, None, &Packages::default(), &none()).unwrap();
+    let r = import_gripper(&urdf, &out, false, None, &Packages::default(), &none()).unwrap();
     let written = std::fs::read_to_string(&r.urdf).unwrap();
     assert!(!written.contains("shoulder") && !written.contains("\"base\""), "the arm was written: {written}");
     let (u, mf) = gripper_files(&out).unwrap();
@@ -85,8 +85,8 @@ fn an_arm_plus_hand_urdf_imports_to_its_hand() {
     // An --out that is somebody's folder is not replaced.
     let theirs = tmp.path().join("theirs");
     write(&theirs, "thesis.tex", "years of work");
-    let e = import_gripper(&urdf, &theirs, None, &Packages::default(), &none()).unwrap_err().to_string();
-    assert!(e.contains("not a gripper folder") && theirs.join("thesis.tex").is_file(), "{e}");
+    let e = import_gripper(&urdf, &theirs, false, None, &Packages::default(), &none()).unwrap_err().to_string();
+    assert!(e.contains("did not write") && theirs.join("thesis.tex").is_file(), "{e}");
 }
 
 #[test]

@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use r2s2r_env::io::OutputDir;
 use r2s2r_env::math::tilt_angle;
 use r2s2r_env::objects::ModelCache;
 use r2s2r_env::prelude::*;
@@ -37,7 +38,7 @@ fn same_seed_gives_same_bytes_and_another_seed_differs() {
     let mut bytes = Vec::new();
     for (name, seed) in [("a", 7), ("b", 7), ("c", 8)] {
         let scenes = generate_scenes(&set, Split::Test, 3, seed, &params, &|| {}).unwrap();
-        save_scene_dir(&scenes, &tmp.path().join(name)).unwrap();
+        save_scene_dir(&scenes, &OutputDir::new(tmp.path().join(name), "test")).unwrap();
         bytes.push(dir_bytes(&tmp.path().join(name)));
     }
     assert!(!bytes[0].is_empty());
@@ -168,15 +169,11 @@ fn an_object_that_cannot_fit_is_an_error_naming_it() {
 fn failed_directory_write_leaves_nothing_behind() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
-    let r = r2s2r_env::io::write_dir_atomic(
-        &out,
-        |d| {
-            std::fs::write(d.join("half.json"), b"{").unwrap();
-            Err("boom")
-        },
-        |_| "io",
-    );
-    assert_eq!(r, Err("boom"));
+    let r = OutputDir::new(&out, "test").write(|d| {
+        std::fs::write(d.join("half.json"), b"{").unwrap();
+        Err::<(), SceneError>(SceneError::BadParameter { field: "f".into(), value: "v".into(), reason: "boom".into() })
+    });
+    assert!(r.unwrap_err().to_string().contains("boom"));
     assert!(!out.exists());
     assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0, "temporary directory left behind");
 }

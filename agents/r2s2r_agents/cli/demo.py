@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 import time
 
+from r2s2r.cli import args
+
 
 def add_parser(sub) -> None:
     from dataclasses import fields
@@ -24,17 +26,19 @@ def add_parser(sub) -> None:
     p.add_argument("--scenes", default=None, help="scene directory (default: the shipped default scenes)")
     p.add_argument("--scene-id", default=d["scene_id"], help=f"the scene to run on (default {d['scene_id']})")
     p.add_argument(
-        "--candidates", type=int, default=None, help=f"grasp candidates labelled (default {d['candidates']})"
+        "--candidates", type=args.count, default=None, help=f"grasp candidates labelled (default {d['candidates']})"
     )
-    p.add_argument("--trials", type=int, default=None, help=f"noisy trials per candidate (default {d['trials']})")
-    p.add_argument("--cgn-steps", type=int, default=None, help=f"CGN training steps (default {d['cgn_steps']})")
-    p.add_argument("--vgn-steps", type=int, default=None, help=f"VGN training steps (default {d['vgn_steps']})")
+    p.add_argument(
+        "--trials", type=args.count, default=None, help=f"noisy trials per candidate (default {d['trials']})"
+    )
+    p.add_argument("--cgn-steps", type=args.count, default=None, help=f"CGN training steps (default {d['cgn_steps']})")
+    p.add_argument("--vgn-steps", type=args.count, default=None, help=f"VGN training steps (default {d['vgn_steps']})")
     p.add_argument(
         "--quick",
         action="store_true",
         help="the wiring check's size, about a minute: " + ", ".join(f"{k} {v}" for k, v in QUICK.items()),
     )
-    p.add_argument("--seed", type=int, default=d["seed"], help=f"seed of every stage (default {d['seed']})")
+    p.add_argument("--seed", type=args.seed, default=d["seed"], help=f"seed of every stage (default {d['seed']})")
     p.add_argument("--out", default="out/demo", help="output directory (default out/demo)")
     p.set_defaults(run=run)
 

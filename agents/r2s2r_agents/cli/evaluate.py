@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 import os
 
+from r2s2r.cli import args
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
@@ -22,8 +24,8 @@ def add_parser(sub) -> None:
     p.add_argument("--scene-ids", nargs="*", default=None, help="scenes to score (default all of --scenes)")
     p.add_argument("--variant", choices=["original", "rearranged"], default="original", help="default original")
     p.add_argument("--gripper", default="panda", help="the executing gripper (default panda)")
-    p.add_argument("--seeds", type=int, nargs="+", default=[0], help="episode seeds (default 0)")
-    p.add_argument("--grasps-per-object", type=int, default=1, help="grasps executed per object (default 1)")
+    p.add_argument("--seeds", type=args.seed, nargs="+", default=[0], help="episode seeds (default 0)")
+    p.add_argument("--grasps-per-object", type=args.count, default=1, help="grasps executed per object (default 1)")
     p.add_argument(
         "--collision-filter",
         choices=["auto", "on", "off"],

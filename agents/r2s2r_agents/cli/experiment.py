@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import os
 
+from r2s2r.cli import args
+
 
 def add_parser(sub) -> None:
     from r2s2r._r2s2r import NOISE_MODELS
@@ -23,13 +25,13 @@ def add_parser(sub) -> None:
     r.add_argument("--methods", default="convonet,retrieval,hull,gt", help="comma-separated (default all four)")
     r.add_argument("--checkpoint", default=None, help="ConvONet checkpoint (default: the shipped one)")
     r.add_argument("--train-scenes", default=None, help="retrieval database: objects of these scenes")
-    r.add_argument("--per-category", type=int, default=8, help="retrieval database size without --train-scenes")
-    r.add_argument("--metrics-points", type=int, default=100_000, help="samples per metric (default 100000)")
+    r.add_argument("--per-category", type=args.count, default=8, help="retrieval database size without --train-scenes")
+    r.add_argument("--metrics-points", type=args.count, default=100_000, help="samples per metric (default 100000)")
     r.add_argument(
         "--noise", choices=NOISE_MODELS, default="kinect", help="depth noise (default kinect, the paper's sensor)"
     )
-    r.add_argument("--pictures", type=int, default=3, help="scenes drawn beside their replicas (default 3)")
-    r.add_argument("--seed", type=int, default=0, help="noise seed; scene k uses seed + k (default 0)")
+    r.add_argument("--pictures", type=args.count, default=3, help="scenes drawn beside their replicas (default 3)")
+    r.add_argument("--seed", type=args.seed, default=0, help="noise seed; scene k uses seed + k (default 0)")
     r.add_argument("--out", required=True, help="output directory")
     r.set_defaults(run=run_reconstruction)
     for name, (help_text, description) in GRASPING.items():
@@ -42,13 +44,13 @@ def add_parser(sub) -> None:
         )
         g.add_argument(
             "--count",
-            type=int,
+            type=args.count,
             default=None,
             metavar="N",
             help="test scenes to use, the first N in name order (default: 1 with --quick, else 5)",
         )
         g.add_argument("--work", default=None, help="stage cache shared between runs (default OUT/work)")
-        g.add_argument("--seed", type=int, default=0, help="seed of every stage (default 0)")
+        g.add_argument("--seed", type=args.seed, default=0, help="seed of every stage (default 0)")
         g.add_argument("--ray", default=None, metavar="local|auto|ADDRESS", help="label on Ray (same results)")
         g.add_argument(
             "--allow-contact",

@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 import os
 
+from r2s2r.cli import args
+
 
 def add_parser(sub) -> None:
     from r2s2r._r2s2r import NOISE_MODELS
@@ -24,29 +26,43 @@ def add_parser(sub) -> None:
         "--scenes", default=None, help="train scenes (default: generate --count train scenes into the cache)"
     )
     c.add_argument(
-        "--count", type=int, default=80, help="train scenes to generate without --scenes (default 80, as the paper)"
+        "--count",
+        type=args.count,
+        default=80,
+        help="train scenes to generate without --scenes (default 80, as the paper)",
     )
     c.add_argument(
-        "--steps", type=int, default=14000, help="optimizer steps (default 14000: 81 min on one core of this host)"
+        "--steps",
+        type=args.count,
+        default=14000,
+        help="optimizer steps (default 14000: 81 min on one core of this host)",
     )
-    c.add_argument("--batch", type=int, default=8, help="objects per batch (default 8)")
-    c.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate, decayed by a cosine (default 1e-3)")
+    c.add_argument("--batch", type=args.count, default=8, help="objects per batch (default 8)")
     c.add_argument(
-        "--observations", type=int, default=3, help="independent noisy observations of each train scene (default 3)"
+        "--lr", type=args.positive, default=1e-3, help="Adam learning rate, decayed by a cosine (default 1e-3)"
+    )
+    c.add_argument(
+        "--observations",
+        type=args.count,
+        default=3,
+        help="independent noisy observations of each train scene (default 3)",
     )
     c.add_argument("--no-augment", action="store_true", help="no random quarter turns and mirrors about the z axis")
-    c.add_argument("--plane-resolution", type=int, default=32, help="feature plane cells per side (default 32)")
-    c.add_argument("--unet-depth", type=int, default=3, help="UNet levels (default 3)")
-    c.add_argument("--unet-filters", type=int, default=16, help="UNet filters at the first level (default 16)")
-    c.add_argument("--val-every", type=int, default=500, help="steps between validations (default 500)")
+    c.add_argument("--plane-resolution", type=args.count, default=32, help="feature plane cells per side (default 32)")
+    c.add_argument("--unet-depth", type=args.count, default=3, help="UNet levels (default 3)")
+    c.add_argument("--unet-filters", type=args.count, default=16, help="UNet filters at the first level (default 16)")
+    c.add_argument("--val-every", type=args.count, default=500, help="steps between validations (default 500)")
     c.add_argument(
-        "--threads", type=int, default=1, help="torch threads (default 1: on shared cores, 2 threads ran 10x slower)"
+        "--threads",
+        type=args.count,
+        default=1,
+        help="torch threads (default 1: on shared cores, 2 threads ran 10x slower)",
     )
     c.add_argument(
         "--noise", choices=NOISE_MODELS, default="kinect", help="depth noise (default kinect, the paper's sensor)"
     )
     c.add_argument("--cache", default=None, help="cache directory (default ~/.cache/r2s2r/convonet)")
-    c.add_argument("--seed", type=int, default=0, help="seed of scenes, noise, split and weights (default 0)")
+    c.add_argument("--seed", type=args.seed, default=0, help="seed of scenes, noise, split and weights (default 0)")
     c.add_argument("--out", required=True, help="checkpoint to write (atomically)")
     c.set_defaults(run=run_convonet)
     for net, title, steps, lr in [
@@ -60,15 +76,15 @@ def add_parser(sub) -> None:
             "label files of `r2s2r label` (their candidates, labels and rendered inputs).",
         )
         g.add_argument("labels", nargs="+", help="label .npz files")
-        g.add_argument("--steps", type=int, default=steps, help=f"optimizer steps (default {steps})")
-        g.add_argument("--lr", type=float, default=lr, help=f"Adam learning rate (default {lr:g})")
+        g.add_argument("--steps", type=args.count, default=steps, help=f"optimizer steps (default {steps})")
+        g.add_argument("--lr", type=args.positive, default=lr, help=f"Adam learning rate (default {lr:g})")
         if net == "vgn":
             g.add_argument(
                 "--no-negatives",
                 action="store_true",
                 help="VGN's sparse loss at annotated voxels only (the paper's ablation)",
             )
-        g.add_argument("--seed", type=int, default=0, help="seed of sampling and weights (default 0)")
+        g.add_argument("--seed", type=args.seed, default=0, help="seed of sampling and weights (default 0)")
         g.add_argument("--out", required=True, help="checkpoint to write (atomically), with its config")
         g.set_defaults(run=run_grasp_network, network=net)
 

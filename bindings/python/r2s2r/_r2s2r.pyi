@@ -105,6 +105,10 @@ NOISE_MODELS: list[str]
 CAMERA_RIGS: list[str]
 MIN_OBJECTS: int
 MAX_OBJECTS: int
+MAX_SCENE_COUNT: int
+MAX_CAMERAS: int
+MAX_NAME_LEN: int
+ALLOW_PATHS_VAR: str
 OUTLIER_NEIGHBORS: int
 OUTLIER_STD_RATIO: float
 NORMALS_K: int
@@ -381,6 +385,7 @@ def import_gripper(
     out: _Path,
     root: str | None = None,
     packages: dict[str, _Path] | None = None,
+    overwrite: bool = False,
     name: str | None = None,
     tcp_xyz: Sequence[float] | None = None,
     approach_axis: Sequence[float] | None = None,
@@ -404,8 +409,9 @@ def generate_scenes(
     object_seed: int = 0,
     min_objects: int | None = None,
     max_objects: int | None = None,
+    overwrite: bool = False,
 ) -> list[SceneSummary]: ...
-def rearrange_scenes(src: _Path, seed: int, out: _Path) -> list[SceneSummary]: ...
+def rearrange_scenes(src: _Path, seed: int, out: _Path, overwrite: bool = False) -> list[SceneSummary]: ...
 def describe_scene(path: _Path) -> SceneSummary: ...
 
 # sensing

@@ -28,15 +28,17 @@ def import_urdf(
     out: str | os.PathLike,
     root: str | None = None,
     packages: dict[str, str | os.PathLike] | None = None,
+    overwrite: bool = False,
     **overrides,
 ) -> GripperImport:
     """Import ``urdf`` into the gripper folder ``out``. ``root``: the hand's root link when the
     file holds several hands; ``packages``: package name to folder, for ``package://`` URIs that
-    are not found above the URDF. ``overrides``: manifest values to use instead of derived ones
+    are not found above the URDF; ``overwrite``: replace an ``out`` that is not empty nor an
+    earlier import. ``overrides``: manifest values to use instead of derived ones
     (``name``, ``tcp_xyz``, ``approach_axis``, ``closing_axis``, ``open_value``, ``closed_value``,
     ``max_width``, ``force``, ``finger_links``)."""
     pk = {k: os.fspath(v) for k, v in (packages or {}).items()}
-    return _r2s2r.import_gripper(os.fspath(urdf), os.fspath(out), root, pk, **overrides)
+    return _r2s2r.import_gripper(os.fspath(urdf), os.fspath(out), root, pk, bool(overwrite), **overrides)
 
 
 def show(gripper: str | os.PathLike | Gripper, out: str | os.PathLike, size: int = GRIPPER_PICTURE_SIZE) -> None:

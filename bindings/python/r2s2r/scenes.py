@@ -21,20 +21,26 @@ def generate(
     object_seed: int = 0,
     min_objects: int | None = None,
     max_objects: int | None = None,
+    overwrite: bool = False,
 ) -> list[dict]:
     """Sample ``count`` scenes from the objects of ``split`` ("train" or "test") into ``out``.
 
-    The directory appears whole or not at all. Returns one summary dict per scene.
+    The directory appears whole or not at all. An existing ``out`` is replaced only when it is
+    empty or an earlier ``generate`` output, unless ``overwrite``. Returns one summary dict per scene.
     """
     summaries = _r2s2r.generate_scenes(
-        split, int(count), int(seed), os.fspath(out), int(object_seed), min_objects, max_objects
+        split, int(count), int(seed), os.fspath(out), int(object_seed), min_objects, max_objects, bool(overwrite)
     )
     return [s.to_dict() for s in summaries]
 
 
-def rearrange(src: str | os.PathLike, seed: int, out: str | os.PathLike) -> list[dict]:
-    """Keep each scene's objects and sample new poses (the paper's rearranged setting)."""
-    return [s.to_dict() for s in _r2s2r.rearrange_scenes(os.fspath(src), int(seed), os.fspath(out))]
+def rearrange(src: str | os.PathLike, seed: int, out: str | os.PathLike, overwrite: bool = False) -> list[dict]:
+    """Keep each scene's objects and sample new poses (the paper's rearranged setting).
+
+    ``out`` may not be or hold ``src``; it replaces only an earlier ``rearrange`` output unless
+    ``overwrite``."""
+    summaries = _r2s2r.rearrange_scenes(os.fspath(src), int(seed), os.fspath(out), bool(overwrite))
+    return [s.to_dict() for s in summaries]
 
 
 def describe(path: str | os.PathLike) -> dict:

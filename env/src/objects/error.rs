@@ -9,6 +9,12 @@ pub enum ObjectError {
     /// An up-axis name that is not y or z.
     #[error("up: unknown value {0:?} (expected y or z)")]
     UnknownUpAxis(String),
+    /// An object id that cannot become a file name.
+    #[error("object id: {reason}")]
+    BadId {
+        /// Why, with the id.
+        reason: String,
+    },
     /// A shape parameter outside its valid range.
     #[error("object {id}: field {field}: value {value} {reason}")]
     BadParameter {

@@ -30,6 +30,7 @@ struct ObjectFile {
 
 /// Writes `dir/{id}.json`, `dir/{id}.ply` and `dir/{id}.parts.ply`, each atomically.
 pub fn save_object(model: &ObjectModel, dir: &Path, provenance: serde_json::Value) -> Result<PathBuf, ObjectError> {
+    crate::io::check_name(&model.id).map_err(|reason| ObjectError::BadId { reason })?;
     let mesh = format!("{}.ply", model.id);
     let parts = format!("{}.parts.ply", model.id);
     write_ply(&dir.join(&mesh), &model.mesh)?;
@@ -71,12 +72,14 @@ pub fn load_object(path: &Path) -> Result<ObjectModel, ObjectError> {
             return Err(fmt(name, format!("value {v} must be finite and positive")));
         }
     }
-    let dir = path.parent().unwrap_or(Path::new("."));
+    crate::io::check_name(&file.id).map_err(|reason| fmt("id", reason))?;
+    let mesh = crate::io::resolve_inside(path, &file.mesh).map_err(|reason| fmt("mesh", reason))?;
+    let parts = crate::io::resolve_inside(path, &file.parts).map_err(|reason| fmt("parts", reason))?;
     Ok(ObjectModel {
         id: file.id,
         category: file.category,
-        mesh: read_ply(&dir.join(&file.mesh))?,
-        parts: read_parts_ply(&dir.join(&file.parts))?,
+        mesh: read_ply(&mesh)?,
+        parts: read_parts_ply(&parts)?,
         mass: file.mass,
         friction: file.friction,
     })

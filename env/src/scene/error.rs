@@ -1,5 +1,6 @@
 use std::path::PathBuf;
 
+use crate::io::OutputError;
 use crate::mesh::MeshError;
 use crate::objects::ObjectError;
 use crate::sim::SimError;
@@ -56,6 +57,9 @@ pub enum SceneError {
         /// The operating system's reason.
         source: std::io::Error,
     },
+    /// An output folder could not be written where it was asked for.
+    #[error(transparent)]
+    Output(#[from] OutputError),
     /// An object could not be built.
     #[error(transparent)]
     Object(#[from] ObjectError),

@@ -13,6 +13,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::{Scene, SceneError, SceneObject, SceneSource, Table};
+use crate::io::{check_name, resolve_inside};
 use crate::math::{Isometry3, Real, Translation3, UnitQuaternion};
 use crate::mesh::{read_parts_ply, read_ply, write_parts_ply, write_ply};
 use crate::objects::{Category, ObjectModel};
@@ -65,6 +66,14 @@ impl From<&Isometry3> for PoseEntry {
 /// Writes `scene` as `dir/{id}.json` with its meshes under `dir/meshes/`. Each file is
 /// written atomically; meshes already present under the same name are kept.
 pub fn save_scene(scene: &Scene, dir: &Path) -> Result<PathBuf, SceneError> {
+    // Ids become file names: checked here too, for scenes that were not read from a file.
+    let name = |field: &str, id: &str| {
+        check_name(id).map_err(|reason| SceneError::BadParameter { field: field.into(), value: id.into(), reason })
+    };
+    name("id", &scene.id)?;
+    for (i, o) in scene.objects.iter().enumerate() {
+        name(&format!("objects[{i}].object"), &o.model.id)?;
+    }
     let mesh_dir = dir.join("meshes");
     std::fs::create_dir_all(&mesh_dir).map_err(|e| SceneError::Io { path: mesh_dir.clone(), source: e })?;
     let mut objects = Vec::with_capacity(scene.objects.len());
@@ -112,8 +121,12 @@ pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
 /// Reads every `*.json` scene in `dir`, in file-name order, sharing meshes between scenes.
 pub fn load_scene_dir(dir: &Path) -> Result<Vec<Scene>, SceneError> {
     let rd = std::fs::read_dir(dir).map_err(|e| SceneError::Io { path: dir.to_path_buf(), source: e })?;
-    let mut files: Vec<PathBuf> =
-        rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "json")).collect();
+    let mut files: Vec<PathBuf> = rd
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        // Hidden files are not scenes: the output marker, editors' and runs' temporaries.
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .filter(|p| !p.file_name().is_some_and(|n| n.to_string_lossy().starts_with('.')))
+        .collect();
     files.sort();
     if files.is_empty() {
         return Err(SceneError::Format {
@@ -142,7 +155,7 @@ fn load_scene_cached(path: &Path, cache: &mut HashMap<PathBuf, Arc<ObjectModel>>
         other => return Err(fmt("version", format!("this build reads version {SCENE_VERSION}, found {other:?}"))),
     }
     let file: SceneFile = serde_json::from_value(header).map_err(|e| fmt("(schema)", e.to_string()))?;
-    let dir = path.parent().unwrap_or(Path::new("."));
+    check_name(&file.id).map_err(|reason| fmt("id", reason))?;
     let [hx, hy] = file.table.half_extents;
     if !(hx > 0.0 && hy > 0.0 && hx.is_finite() && hy.is_finite()) {
         return Err(fmt("table.half_extents", format!("{:?} must be positive", file.table.half_extents)));
@@ -152,6 +165,7 @@ fn load_scene_cached(path: &Path, cache: &mut HashMap<PathBuf, Arc<ObjectModel>>
     let mut poses = Vec::with_capacity(file.objects.len());
     for (i, e) in file.objects.iter().enumerate() {
         let field = |f: &str| format!("objects[{i}].{f}");
+        check_name(&e.object).map_err(|reason| fmt(&field("object"), reason))?;
         for (name, v) in [("mass", e.mass), ("friction", e.friction)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(fmt(&field(name), format!("value {v} must be finite and positive")));
@@ -175,12 +189,13 @@ fn load_scene_cached(path: &Path, cache: &mut HashMap<PathBuf, Arc<ObjectModel>>
     let mut objects = Vec::with_capacity(file.objects.len());
     for (i, (e, pose)) in file.objects.into_iter().zip(poses).enumerate() {
         let field = |f: &str| format!("objects[{i}].{f}");
-        let mesh_path = dir.join(&e.mesh);
+        let mesh_path = resolve_inside(path, &e.mesh).map_err(|reason| fmt(&field("mesh"), reason))?;
+        let parts_path = resolve_inside(path, &e.parts).map_err(|reason| fmt(&field("parts"), reason))?;
         let model = match cache.get(&mesh_path) {
             Some(m) => m.clone(),
             None => {
                 let mesh = read_ply(&mesh_path).map_err(|err| fmt(&field("mesh"), err.to_string()))?;
-                let parts = read_parts_ply(&dir.join(&e.parts)).map_err(|err| fmt(&field("parts"), err.to_string()))?;
+                let parts = read_parts_ply(&parts_path).map_err(|err| fmt(&field("parts"), err.to_string()))?;
                 let m = Arc::new(ObjectModel {
                     id: e.object.clone(),
                     category: e.category,

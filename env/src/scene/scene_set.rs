@@ -1,10 +1,9 @@
-use std::path::Path;
-
 use rayon::prelude::*;
 
 use super::format::save_scene;
 use super::sample::{SceneParams, sample_scene, scene_seed};
 use super::{Scene, SceneError};
+use crate::io::OutputDir;
 use crate::objects::{ModelCache, ObjectRecipe, ObjectSet, Split};
 
 /// Samples `count` scenes named `{split}_{index:04}` from the objects of one split, in
@@ -33,11 +32,8 @@ pub fn generate_scenes(
         .collect()
 }
 
-/// Writes scenes into `dir` atomically: they appear all together or not at all.
-pub fn save_scene_dir(scenes: &[Scene], dir: &Path) -> Result<(), SceneError> {
-    crate::io::write_dir_atomic(
-        dir,
-        |tmp| scenes.iter().try_for_each(|s| save_scene(s, tmp).map(|_| ())),
-        |e| SceneError::Io { path: dir.to_path_buf(), source: e },
-    )
+/// Writes scenes into the folder `out` atomically: they appear all together or not at all, and
+/// a folder that `out` may not replace is left as it was.
+pub fn save_scene_dir(scenes: &[Scene], out: &OutputDir) -> Result<(), SceneError> {
+    out.write(|tmp| scenes.iter().try_for_each(|s| save_scene(s, tmp).map(|_| ())))
 }

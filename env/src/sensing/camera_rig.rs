@@ -5,6 +5,9 @@ use serde::{Deserialize, Serialize};
 use super::{Camera, Intrinsics, SensingError};
 use crate::math::{Point3, Real};
 
+/// The most cameras a rig may have: each is a 480x640 depth image (1.2 MB) and a render of
+/// about 20 ms, so 256 is 300 MB and seconds per scene, and far beyond the paper's 3 to 5.
+pub const MAX_CAMERAS: usize = 256;
 /// VGN's workspace edge, m: the side of its TSDF cube.
 pub const VGN_WORKSPACE: Real = 0.30;
 
@@ -56,7 +59,13 @@ impl CameraRig {
             }
         };
         let nonzero = |n: usize| {
-            if n >= 1 { Ok(()) } else { Err(SensingError::parameter("rig.count", n, "must be ≥ 1")) }
+            if n == 0 {
+                Err(SensingError::parameter("rig.count", n, "must be ≥ 1"))
+            } else if n > MAX_CAMERAS {
+                Err(SensingError::parameter("rig.count", format!("{n} (at most {MAX_CAMERAS})"), "is too many cameras"))
+            } else {
+                Ok(())
+            }
         };
         let origin = Point3::origin();
         match *self {

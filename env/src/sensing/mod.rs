@@ -7,7 +7,7 @@
 //! [`BACKGROUND_ID`] = 0, [`TABLE_ID`] = 65535 and object index + 1 for objects.
 
 pub use self::camera::{Camera, Intrinsics};
-pub use self::camera_rig::{CameraRig, VGN_WORKSPACE};
+pub use self::camera_rig::{CameraRig, MAX_CAMERAS, VGN_WORKSPACE};
 pub use self::error::SensingError;
 pub use self::gamma_noise::GammaParams;
 pub use self::image::{RgbImage, write_png};

@@ -1,5 +1,6 @@
 use crate::grasp::GraspError;
 use crate::gripper::GripperError;
+use crate::io::OutputError;
 use crate::objects::ObjectError;
 use crate::reconstruct::ReconstructError;
 use crate::scene::SceneError;
@@ -30,6 +31,9 @@ pub enum StageError {
     /// The gripper could not be loaded.
     #[error(transparent)]
     Gripper(#[from] GripperError),
+    /// An output could not be written where it was asked for.
+    #[error(transparent)]
+    Output(#[from] OutputError),
     /// A stage argument is out of range.
     #[error("{field}: value {value}: {reason}")]
     Argument {

@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::StageError;
 use crate::grasp::{LabelConfig, RunControl, label_scene};
 use crate::gripper::{GripperError, GripperModel, ManifestOverrides, Packages, derive_manifest};
+use crate::io::OutputDir;
 use crate::math::{Isometry3, Real, UnitQuaternion, Vector3};
 use crate::objects::{CanShape, ObjectRecipe, Shape};
 use crate::scene::{Scene, SceneObject, SceneSource, SettleParams, Table, load_scene, settle_scene};
@@ -49,25 +50,17 @@ pub struct GripperImport {
 
 /// Imports the URDF at `urdf` (its hand at or below `root`) into the folder `out`: the hand's
 /// URDF with its collision meshes copied beside it and a derived `manifest.json`. A folder that
-/// exists is replaced only when it is a gripper folder (it holds a `manifest.json`) or empty.
+/// exists is replaced only when it is empty or an earlier import, unless `overwrite`.
 pub fn import_gripper(
     urdf: &Path,
     out: &Path,
+    overwrite: bool,
     root: Option<&str>,
     packages: &Packages,
     overrides: &ManifestOverrides,
 ) -> Result<GripperImport, StageError> {
-    if out.exists() {
-        let empty = out.read_dir().map(|mut d| d.next().is_none()).unwrap_or(false);
-        if !out.is_dir() || !(empty || out.join("manifest.json").is_file()) {
-            return Err(StageError::Argument {
-                field: "--out",
-                value: out.display().to_string(),
-                reason: "exists and is not a gripper folder (no manifest.json): not replaced; choose a new folder"
-                    .into(),
-            });
-        }
-    }
+    let out_dir = OutputDir::new(out, "grippers import").overwrite(overwrite).input(urdf);
+    out_dir.check()?;
     let d = derive_manifest(urdf, root, packages, overrides)?;
     let mut robot = d.robot.clone();
     // Each mesh file gets one name in meshes/, the source's own unless two sources share it.
@@ -101,22 +94,18 @@ pub fn import_gripper(
     let manifest_json = serde_json::to_string_pretty(&d.manifest).expect("a manifest serializes") + "\n";
     let urdf_name = format!("{}.urdf", d.manifest.name);
     let io_err = |e: std::io::Error| StageError::from(GripperError::Io { path: out.into(), source: e });
-    crate::io::write_dir_atomic(
-        out,
-        |tmp| -> Result<(), StageError> {
-            std::fs::create_dir_all(tmp.join("meshes")).map_err(io_err)?;
-            for (file, name) in &copies {
-                std::fs::copy(file, tmp.join("meshes").join(name))
-                    .map_err(|source| GripperError::Io { path: file.clone(), source })?;
-            }
-            std::fs::write(tmp.join(&urdf_name), &text).map_err(io_err)?;
-            std::fs::write(tmp.join("manifest.json"), &manifest_json).map_err(io_err)?;
-            // What was written must load as written.
-            GripperModel::load(&tmp.join(&urdf_name), &tmp.join("manifest.json"), None)?;
-            Ok(())
-        },
-        io_err,
-    )?;
+    out_dir.write(|tmp| -> Result<(), StageError> {
+        std::fs::create_dir_all(tmp.join("meshes")).map_err(io_err)?;
+        for (file, name) in &copies {
+            std::fs::copy(file, tmp.join("meshes").join(name))
+                .map_err(|source| GripperError::Io { path: file.clone(), source })?;
+        }
+        std::fs::write(tmp.join(&urdf_name), &text).map_err(io_err)?;
+        std::fs::write(tmp.join("manifest.json"), &manifest_json).map_err(io_err)?;
+        // What was written must load as written.
+        GripperModel::load(&tmp.join(&urdf_name), &tmp.join("manifest.json"), None)?;
+        Ok(())
+    })?;
     let m = &d.manifest;
     Ok(GripperImport {
         out: out.display().to_string(),

@@ -14,7 +14,9 @@ pub use self::reconstruct::{
     ObjectScore, ReconstructMethod, ReconstructReport, ReplicaJob, RetrievalSource, build_replica, retrieval_database,
     training_samples,
 };
-pub use self::scenes::{ObjectSummary, SceneSummary, describe_scene_file, generate_scene_dir, rearrange_scene_dir};
+pub use self::scenes::{
+    MAX_SCENE_COUNT, ObjectSummary, SceneSummary, describe_scene_file, generate_scene_dir, rearrange_scene_dir,
+};
 
 mod error;
 mod gripper;

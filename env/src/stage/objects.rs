@@ -118,7 +118,18 @@ pub fn import_object_file(path: &Path, params: &ImportParams, out: &Path) -> Res
 /// id defaults to the file name without its extension.
 pub fn import_params(path: &Path, category: &str, id: Option<String>) -> Result<ImportParams, StageError> {
     let category = Category::from_str(category)?;
-    let id =
-        id.unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or("object".into()));
+    // The id names the files written: one taken from the file's name keeps only the characters
+    // a name may hold; one given is refused rather than changed.
+    let id = id.unwrap_or_else(|| {
+        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let safe: String = stem
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') { c } else { '_' })
+            .skip_while(|&c| c == '.')
+            .take(crate::io::MAX_NAME_LEN)
+            .collect();
+        if safe.is_empty() { "object".into() } else { safe }
+    });
+    crate::io::check_name(&id).map_err(|reason| StageError::Argument { field: "id", value: id.clone(), reason })?;
     Ok(ImportParams::new(id, category))
 }

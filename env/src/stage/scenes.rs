@@ -5,9 +5,10 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::StageError;
+use crate::io::OutputDir;
 use crate::objects::{ObjectSet, ObjectSetParams, Split};
 use crate::scene::{
-    Scene, SceneParams, SceneSource, Table, generate_scenes, load_scene, load_scene_dir, rearrange_scene,
+    Scene, SceneError, SceneParams, SceneSource, Table, generate_scenes, load_scene, load_scene_dir, rearrange_scene,
     save_scene_dir, scene_seed,
 };
 
@@ -72,8 +73,15 @@ impl SceneSummary {
     }
 }
 
+/// The most scenes one `scenes generate` writes: a bound on the time and disk a mistyped count
+/// can take (a scene is about 0.1 s to sample and settle and 30 kB on disk, so 10^5 scenes are
+/// hours and gigabytes; the paper's largest set is 4,800).
+pub const MAX_SCENE_COUNT: usize = 100_000;
+
 /// Samples `count` scenes of `split` from the object set of `object_seed` and writes them into
-/// the folder `out`, which appears whole or not at all. `tick` is called after each scene.
+/// the folder `out`, which appears whole or not at all and replaces only an earlier output of
+/// this verb unless `overwrite`. `tick` is called after each scene.
+#[allow(clippy::too_many_arguments)]
 pub fn generate_scene_dir(
     split: Split,
     count: usize,
@@ -81,26 +89,37 @@ pub fn generate_scene_dir(
     object_seed: u64,
     params: &SceneParams,
     out: &Path,
+    overwrite: bool,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<SceneSummary>, StageError> {
-    if count == 0 {
-        return Err(StageError::Argument { field: "count", value: "0".into(), reason: "must be at least 1".into() });
+    if !(1..=MAX_SCENE_COUNT).contains(&count) {
+        return Err(StageError::Argument {
+            field: "count",
+            value: count.to_string(),
+            reason: format!("must be 1 to {MAX_SCENE_COUNT}"),
+        });
     }
+    let out = OutputDir::new(out, "scenes generate").overwrite(overwrite);
+    out.check().map_err(SceneError::from)?;
     let set = ObjectSet::generate(&ObjectSetParams { seed: object_seed, ..Default::default() });
     let scenes = generate_scenes(&set, split, count, seed, params, tick)?;
-    save_scene_dir(&scenes, out)?;
+    save_scene_dir(&scenes, &out)?;
     Ok(scenes.iter().map(SceneSummary::of).collect())
 }
 
 /// Rearranges every scene of the folder `src` (same objects, new poses seeded per scene,
-/// settled again) into the folder `out`, written whole or not at all. `tick` is called after
-/// each scene.
+/// settled again) into the folder `out`, written whole or not at all; `out` may not be or hold
+/// `src`, and replaces only an earlier output of this verb unless `overwrite`. `tick` is called
+/// after each scene.
 pub fn rearrange_scene_dir(
     src: &Path,
     seed: u64,
     out: &Path,
+    overwrite: bool,
     tick: &dyn Fn(usize, usize),
 ) -> Result<Vec<SceneSummary>, StageError> {
+    let out = OutputDir::new(out, "scenes rearrange").overwrite(overwrite).input(src);
+    out.check().map_err(SceneError::from)?;
     let scenes = load_scene_dir(src)?;
     let params = SceneParams::default();
     let new: Vec<Scene> = scenes
@@ -112,7 +131,7 @@ pub fn rearrange_scene_dir(
             r
         })
         .collect::<Result<_, _>>()?;
-    save_scene_dir(&new, out)?;
+    save_scene_dir(&new, &out)?;
     Ok(new.iter().map(SceneSummary::of).collect())
 }
 

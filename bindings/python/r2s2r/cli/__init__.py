@@ -78,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         return int(args.run(args) or 0)
-    except (ValueError, FileNotFoundError, R2S2RError) as e:
+    # OSError: a file the user named cannot be read or written (missing, refused, a folder).
+    except (ValueError, OSError, R2S2RError) as e:
         print(f"r2s2r {args.verb}: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from r2s2r.cli import args
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
@@ -32,14 +34,16 @@ def add_parser(sub) -> None:
         "in-process env's and the server lived and freed every world (exits nonzero when not)",
     )
     p.add_argument(
-        "--repeats", type=int, default=5, help="objects, env, ray, reconstruct: timed repetitions (default 5)"
+        "--repeats", type=args.count, default=5, help="objects, env, ray, reconstruct: timed repetitions (default 5)"
     )
-    p.add_argument("--seed", type=int, default=0, help="objects: seed; serve: the first episode seed (default 0)")
-    p.add_argument("--trials", type=int, default=20, help="can-grasp: timed trials per variant (default 20)")
-    p.add_argument("--warmup", type=int, default=3, help="can-grasp, sensing: untimed repetitions first (default 3)")
+    p.add_argument("--seed", type=args.seed, default=0, help="objects: seed; serve: the first episode seed (default 0)")
+    p.add_argument("--trials", type=args.count, default=20, help="can-grasp: timed trials per variant (default 20)")
+    p.add_argument(
+        "--warmup", type=args.natural, default=3, help="can-grasp, sensing: untimed repetitions first (default 3)"
+    )
     p.add_argument("--input", default=None, help="sensing: the shared input folder (shared/bench/sensing/input)")
-    p.add_argument("--reps", type=int, default=20, help="sensing: timed repetitions per task (default 20)")
-    p.add_argument("--threads", type=int, default=1, help="sensing: rayon threads (default 1)")
+    p.add_argument("--reps", type=args.count, default=20, help="sensing: timed repetitions per task (default 20)")
+    p.add_argument("--threads", type=args.count, default=1, help="sensing: rayon threads (default 1)")
     p.add_argument("--tasks", default="", help="sensing: comma-separated subset of tasks (default: all)")
     p.add_argument("--save-depth", default=None, help="sensing: write the rendered depth (V,H,W) float32 .npy here")
     p.add_argument("--save-seg", default=None, help="sensing: write the segmentation (V,H,W) int16 .npy here")
@@ -49,15 +53,15 @@ def add_parser(sub) -> None:
         "--scene", default=None, help="label, reconstruct: the scene (default: a 10-object test scene; test_0000)"
     )
     p.add_argument("--method", default="convonet", help="reconstruct: convonet, retrieval or hull (default convonet)")
-    p.add_argument("--candidates", type=int, default=1000, help="label: candidates (default 1000)")
-    p.add_argument("--label-trials", type=int, default=5, help="label: trials per candidate (default 5)")
+    p.add_argument("--candidates", type=args.count, default=1000, help="label: candidates (default 1000)")
+    p.add_argument("--label-trials", type=args.count, default=5, help="label: trials per candidate (default 5)")
     p.add_argument(
         "--peer-results",
         default=None,
         help="label: a results file of the peer harness (JSON lines) for the PyBullet estimate",
     )
-    p.add_argument("--attempts", type=int, default=20, help="env: grasp attempts per timed pass (default 20)")
-    p.add_argument("--num-envs", type=int, default=2, help="env: sub-envs of the native vector env (default 2)")
+    p.add_argument("--attempts", type=args.count, default=20, help="env: grasp attempts per timed pass (default 20)")
+    p.add_argument("--num-envs", type=args.count, default=2, help="env: sub-envs of the native vector env (default 2)")
     p.add_argument(
         "--scene-variant",
         choices=["original", "rearranged"],
@@ -73,11 +77,11 @@ def add_parser(sub) -> None:
         help="env: random actions (most fail early), or a top-down grasp over a random target's "
         "points (full trials; uses the point-cloud observation)",
     )
-    p.add_argument("--clients", type=int, default=16, help="serve: client processes (default 16)")
-    p.add_argument("--episodes", type=int, default=100, help="serve: episodes per client (default 100)")
+    p.add_argument("--clients", type=args.count, default=16, help="serve: client processes (default 16)")
+    p.add_argument("--episodes", type=args.count, default=100, help="serve: episodes per client (default 100)")
     p.add_argument(
         "--timeout",
-        type=float,
+        type=args.finite,
         default=900,
         help="serve: seconds after which the run stops and reports what it has (default 900)",
     )

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import sys
 
+from r2s2r.cli import args
+
 
 def _pair(text: str) -> tuple[str, str]:
     name, sep, folder = text.partition("=")
@@ -38,7 +40,8 @@ def add_parser(sub) -> None:
         "overridden below.",
     )
     i.add_argument("urdf", help="the URDF file")
-    i.add_argument("--out", required=True, help="gripper folder to write (replaced only if it is one)")
+    i.add_argument("--out", required=True, help="gripper folder to write (written whole, or not at all)")
+    args.add_overwrite(i)
     i.add_argument("--root", default=None, help="the hand's root link (default: found)")
     i.add_argument(
         "--package",
@@ -49,20 +52,22 @@ def add_parser(sub) -> None:
         help="folder of ROS package NAME for package://NAME/... URIs (repeatable; default: found above the URDF)",
     )
     i.add_argument("--name", default=None, help="gripper name (default: the URDF's robot name)")
-    i.add_argument("--tcp", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"), help="TCP in the root link, m")
-    i.add_argument("--approach", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"), help="approach axis")
-    i.add_argument("--closing", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"), help="closing axis")
-    i.add_argument("--open-value", type=float, default=None, help="drive joint value fully open")
-    i.add_argument("--closed-value", type=float, default=None, help="drive joint value fully closed")
-    i.add_argument("--max-width", type=float, default=None, help="opening, m")
-    i.add_argument("--force", type=float, default=None, help="grip force per pad, N")
+    i.add_argument(
+        "--tcp", type=args.finite, nargs=3, default=None, metavar=("X", "Y", "Z"), help="TCP in the root link, m"
+    )
+    i.add_argument("--approach", type=args.finite, nargs=3, default=None, metavar=("X", "Y", "Z"), help="approach axis")
+    i.add_argument("--closing", type=args.finite, nargs=3, default=None, metavar=("X", "Y", "Z"), help="closing axis")
+    i.add_argument("--open-value", type=args.finite, default=None, help="drive joint value fully open")
+    i.add_argument("--closed-value", type=args.finite, default=None, help="drive joint value fully closed")
+    i.add_argument("--max-width", type=args.positive, default=None, help="opening, m")
+    i.add_argument("--force", type=args.positive, default=None, help="grip force per pad, N")
     i.add_argument("--fingers", nargs=2, default=None, metavar=("LEFT", "RIGHT"), help="the two fingertip links")
     i.set_defaults(run=run_import)
 
     s = verbs.add_parser("show", help="draw a gripper open and closed, with its TCP and axes")
     s.add_argument("gripper", help="gripper folder, URDF file or shipped name")
     s.add_argument("--out", default="gripper.png", help="PNG to write (default gripper.png)")
-    s.add_argument("--size", type=int, default=None, help="picture side, pixels (default: the core's)")
+    s.add_argument("--size", type=args.count, default=None, help="picture side, pixels (default: the core's)")
     s.set_defaults(run=run_show)
 
     c = verbs.add_parser(
@@ -76,7 +81,7 @@ def add_parser(sub) -> None:
     )
     c.add_argument("gripper", help="gripper folder, URDF file or shipped name")
     c.add_argument("--scene", default=None, help="scene file to label (default: the shipped test_0000)")
-    c.add_argument("--seed", type=int, default=0, help="seed of the trials and the labelling (default 0)")
+    c.add_argument("--seed", type=args.seed, default=0, help="seed of the trials and the labelling (default 0)")
     c.set_defaults(run=run_check)
 
 
@@ -112,6 +117,7 @@ def run_import(args) -> int:
         args.out,
         root=args.root,
         packages=dict(args.package),
+        overwrite=args.overwrite,
         **{k: v for k, v in overrides.items() if v is not None},
     )
     for note in r.notes:

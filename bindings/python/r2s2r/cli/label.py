@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from r2s2r.cli import args
+
 
 def add_parser(sub) -> None:
-    from r2s2r._r2s2r import NOISE_MODELS, LabelConfig
+    from r2s2r._r2s2r import MAX_CAMERAS, NOISE_MODELS, LabelConfig
 
     p = sub.add_parser(
         "label",
@@ -20,20 +22,22 @@ def add_parser(sub) -> None:
     p.add_argument("--gripper", default="panda", help="a shipped gripper name or a folder with URDF + manifest.json")
     c = LabelConfig()
     t, rig = c.labels, c.observe["rig"]
-    p.add_argument("--candidates", type=int, default=c.candidates, help=f"candidate slots (default {c.candidates})")
     p.add_argument(
-        "--trials", type=int, default=t["trials"], help=f"noisy trials per candidate, K (default {t['trials']})"
+        "--candidates", type=args.count, default=c.candidates, help=f"candidate slots (default {c.candidates})"
+    )
+    p.add_argument(
+        "--trials", type=args.count, default=t["trials"], help=f"noisy trials per candidate, K (default {t['trials']})"
     )
     p.add_argument(
         "--threshold",
-        type=float,
+        type=args.fraction,
         default=t["threshold"],
         help=f"mean success for a positive (default {t['threshold']})",
     )
     p.add_argument("--sampler", choices=["antipodal", "vgn", "mixed"], default="antipodal", help="candidate sampler")
     p.add_argument(
         "--cameras",
-        type=int,
+        type=args.bounded(1, MAX_CAMERAS),
         default=rig["count"],
         help=f"ring cameras for the training inputs (default {rig['count']})",
     )
@@ -41,10 +45,10 @@ def add_parser(sub) -> None:
     p.add_argument("--noise", choices=NOISE_MODELS, default=noise, help=f"their depth noise (default {noise})")
     scale = c.trial["planner"]["noise_scale"]
     p.add_argument(
-        "--planner-noise", type=float, default=scale, help=f"planner noise scale, 0 = none (default {scale})"
+        "--planner-noise", type=args.finite, default=scale, help=f"planner noise scale, 0 = none (default {scale})"
     )
-    p.add_argument("--chunk", type=int, default=c.chunk, help=f"candidates per saved chunk (default {c.chunk})")
-    p.add_argument("--seed", type=int, default=0, help="seed of candidates, trials and sensor noise (default 0)")
+    p.add_argument("--chunk", type=args.count, default=c.chunk, help=f"candidates per saved chunk (default {c.chunk})")
+    p.add_argument("--seed", type=args.seed, default=0, help="seed of candidates, trials and sensor noise (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument(
         "--ray",

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from r2s2r.cli import args
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
@@ -14,7 +16,7 @@ def add_parser(sub) -> None:
     )
     verbs = p.add_subparsers(dest="action", metavar="ACTION", required=True)
     g = verbs.add_parser("generate", help="build every object and write the recipe file")
-    g.add_argument("--seed", type=int, default=0, help="seed of the set (default 0)")
+    g.add_argument("--seed", type=args.seed, default=0, help="seed of the set (default 0)")
     g.add_argument("--out", default="objects.json", help="recipe file to write (default objects.json)")
     g.set_defaults(run=run_generate)
 
@@ -27,11 +29,13 @@ def add_parser(sub) -> None:
     )
     i.add_argument("path", help="mesh file: .obj, .stl (binary or ASCII) or .ply")
     i.add_argument("--category", required=True, help="bottle, bowl, can or mug")
-    i.add_argument("--scale", type=float, default=1.0, help="factor to metres: 0.01 for cm, 0.001 for mm (default 1)")
+    i.add_argument(
+        "--scale", type=args.positive, default=1.0, help="factor to metres: 0.01 for cm, 0.001 for mm (default 1)"
+    )
     i.add_argument("--up", choices=["y", "z"], default="z", help="the file's up axis (default z)")
     i.add_argument("--id", default=None, help="object id (default: the file name)")
-    i.add_argument("--density", type=float, default=500.0, help="kg/m^3 (default 500)")
-    i.add_argument("--friction", type=float, default=0.8, help="Coulomb friction (default 0.8)")
+    i.add_argument("--density", type=args.positive, default=500.0, help="kg/m^3 (default 500)")
+    i.add_argument("--friction", type=args.positive, default=0.8, help="Coulomb friction (default 0.8)")
     i.add_argument("--out", required=True, help="output directory")
     i.set_defaults(run=run_import)
 

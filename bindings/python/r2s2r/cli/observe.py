@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from r2s2r.cli import args
+
 
 def add_parser(sub) -> None:
-    from r2s2r._r2s2r import CAMERA_RIGS, NOISE_MODELS, CameraRig, ObserveParams
+    from r2s2r._r2s2r import CAMERA_RIGS, MAX_CAMERAS, NOISE_MODELS, CameraRig, ObserveParams
 
     p = sub.add_parser(
         "observe",
@@ -15,10 +17,15 @@ def add_parser(sub) -> None:
     )
     p.add_argument("scene", help="a scene .json file")
     rig, o = CameraRig(), ObserveParams()
-    p.add_argument("--cameras", type=int, default=rig.count, help=f"cameras on the rig (default {rig.count})")
+    p.add_argument(
+        "--cameras",
+        type=args.bounded(1, MAX_CAMERAS),
+        default=rig.count,
+        help=f"cameras on the rig (default {rig.count})",
+    )
     p.add_argument("--rig", choices=CAMERA_RIGS, default=rig.kind, help=f"camera layout (default {rig.kind})")
-    p.add_argument("--radius", type=float, default=rig.radius, help=f"rig radius, m (default {rig.radius})")
-    p.add_argument("--height", type=float, default=rig.height, help=f"camera height, m (default {rig.height})")
+    p.add_argument("--radius", type=args.positive, default=rig.radius, help=f"rig radius, m (default {rig.radius})")
+    p.add_argument("--height", type=args.positive, default=rig.height, help=f"camera height, m (default {rig.height})")
     noise = o.noise["kind"]
     p.add_argument(
         "--noise",
@@ -26,8 +33,8 @@ def add_parser(sub) -> None:
         default=noise,
         help=f"depth noise (default {noise}, as ObserveParams; kinect is SimKinect, the paper's sensor)",
     )
-    p.add_argument("--level", type=float, default=o.level, help=f"noise level, 0 = none (default {o.level})")
-    p.add_argument("--seed", type=int, default=o.seed, help=f"noise seed (default {o.seed})")
+    p.add_argument("--level", type=args.finite, default=o.level, help=f"noise level, 0 = none (default {o.level})")
+    p.add_argument("--seed", type=args.seed, default=o.seed, help=f"noise seed (default {o.seed})")
     p.add_argument("--out", required=True, help="the .npz to write (atomically)")
     p.set_defaults(run=run)
 

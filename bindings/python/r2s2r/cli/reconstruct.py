@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import sys
 
+from r2s2r.cli import args
+
 
 def add_parser(sub) -> None:
     from r2s2r._r2s2r import RECONSTRUCT_METHODS, RetrievalSource
@@ -23,14 +25,19 @@ def add_parser(sub) -> None:
     p.add_argument("--train-scenes", default=None, help="retrieval database: objects of these scenes")
     per = RetrievalSource().per_category
     p.add_argument(
-        "--per-category", type=int, default=None, help=f"retrieval database size without --train-scenes (default {per})"
+        "--per-category",
+        type=args.count,
+        default=None,
+        help=f"retrieval database size without --train-scenes (default {per})",
     )
     p.add_argument(
-        "--upsampling-steps", type=int, default=None, help="MISE refinements of 32³ (default: the core's, 2)"
+        "--upsampling-steps", type=args.natural, default=None, help="MISE refinements of 32³ (default: the core's, 2)"
     )
-    p.add_argument("--threshold", type=float, default=None, help="occupancy probability of the surface (default 0.2)")
+    p.add_argument(
+        "--threshold", type=args.fraction, default=None, help="occupancy probability of the surface (default 0.2)"
+    )
     p.add_argument("--cache", default=None, help="convex decomposition cache directory")
-    p.add_argument("--seed", type=int, default=0, help="seed (reconstruction itself is deterministic; default 0)")
+    p.add_argument("--seed", type=args.seed, default=0, help="seed (reconstruction itself is deterministic; default 0)")
     p.add_argument("--out", required=True, help="REPLICA.json to write (meshes go beside it, in meshes/)")
     p.set_defaults(run=run)
 
