@@ -153,8 +153,16 @@ pub fn write_atomic(py: Python<'_>, path: PathBuf, data: Vec<u8>) -> PyResult<()
     })
 }
 
+/// Refuses an output `out` that is one of `inputs` or holds one (ValueError): writing it would
+/// destroy what the run reads.
+#[pyfunction]
+pub fn refuse_inputs(out: PathBuf, inputs: Vec<PathBuf>) -> PyResult<()> {
+    Ok(r2s2r_env::io::refuse_inputs(&out, &inputs).map_err(Error::Output)?)
+}
+
 /// Adds the functions to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(refuse_inputs, m)?)?;
     m.add_function(wrap_pyfunction!(nearest_points, m)?)?;
     m.add_function(wrap_pyfunction!(rotations_to_quaternions, m)?)?;
     m.add_function(wrap_pyfunction!(quaternions_to_rotations, m)?)?;

@@ -161,13 +161,8 @@ impl OutputDir {
     /// Checks, before any work, that the folder may be written: it is new, empty, an earlier
     /// output of the same verb, or `overwrite` is set; and it neither is nor holds an input.
     pub fn check(&self) -> Result<(), OutputError> {
+        refuse_inputs(&self.path, &self.inputs)?;
         let out = absolute(&self.path);
-        for input in &self.inputs {
-            let input = absolute(input);
-            if input.starts_with(&out) {
-                return Err(OutputError::IsInput { out: self.path.clone(), input: input.clone() });
-            }
-        }
         let Ok(meta) = std::fs::symlink_metadata(&out) else { return Ok(()) };
         if !meta.is_dir() {
             return Err(OutputError::NotAFolder { path: self.path.clone() });
@@ -218,6 +213,19 @@ impl OutputDir {
             E::from(io_at(&self.path)(e))
         })
     }
+}
+
+/// Refuses an output `out` (a file or a folder) that is one of `inputs` or holds one: writing
+/// it would destroy what the run reads.
+pub fn refuse_inputs<P: AsRef<Path>>(out: &Path, inputs: &[P]) -> Result<(), OutputError> {
+    let target = absolute(out);
+    for input in inputs {
+        let input = absolute(input.as_ref());
+        if input.starts_with(&target) {
+            return Err(OutputError::IsInput { out: out.to_path_buf(), input });
+        }
+    }
+    Ok(())
 }
 
 /// Renames `tmp` to `out`; an existing `out` is exchanged with `tmp` atomically (Linux) or moved

@@ -315,3 +315,37 @@ CASES += [
         expect=r"argument --cameras: 100000 is out of range",
     ),
 ]
+
+# --- a file output that is the run's input (data loss) ------------------------------------------
+CASES += [
+    Case(
+        name="paths/observe-out-is-its-scene",
+        row="data-loss",
+        argv=["observe", "{d}/src/test_0000.json", "--out", "{d}/src/test_0000.json"],
+        setup=lambda d: copy_scene(d),
+        expect=r"would destroy the input",
+    ),
+    Case(
+        name="paths/label-out-is-its-scene",
+        row="data-loss",
+        argv=["label", "{d}/src/test_0000.json", "--candidates", "5", "--out", "{d}/src/test_0000.json"],
+        setup=lambda d: copy_scene(d),
+        expect=r"would destroy the input",
+    ),
+    Case(
+        name="paths/reconstruct-out-is-its-scene",
+        row="data-loss",
+        argv=["reconstruct", "{d}/obs.npz", "--scene", "{d}/src/test_0000.json", "--method", "hull"]
+        + ["--out", "{d}/src/test_0000.json"],
+        setup=lambda d: copy_scene(d) or (d / "obs.npz").write_bytes(b"PK"),
+        expect=r"would destroy the input",
+    ),
+    Case(
+        name="paths/reconstruct-out-is-its-observation",
+        row="data-loss",
+        argv=["reconstruct", "{d}/obs.npz", "--scene", "{d}/src/test_0000.json", "--method", "hull"]
+        + ["--out", "{d}/obs.npz"],
+        setup=lambda d: copy_scene(d) or (d / "obs.npz").write_bytes(b"PK"),
+        expect=r"would destroy the input",
+    ),
+]

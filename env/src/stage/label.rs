@@ -84,6 +84,7 @@ pub fn label_file(
     out: &Path,
     control: &mut dyn FnMut(Progress) -> RunControl,
 ) -> Result<LabelReport, StageError> {
+    crate::io::refuse_inputs(out, &[scene])?;
     let s = load_scene(scene)?;
     let start = Instant::now();
     let data = label_scene(&s, gripper, config, seed, Some(out), control)?;

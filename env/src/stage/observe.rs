@@ -28,6 +28,7 @@ pub struct ObserveReport {
 /// Observes the scene file `scene` with `params` and writes the observation to `out`
 /// atomically. The same seed gives the same bytes.
 pub fn observe_file(scene: &Path, out: &Path, params: &ObserveParams) -> Result<ObserveReport, StageError> {
+    crate::io::refuse_inputs(out, &[scene])?;
     let s = load_scene(scene)?;
     let obs = observe_scene(&s, params)?;
     obs.write_npz(out)?;

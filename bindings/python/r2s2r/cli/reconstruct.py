@@ -45,8 +45,10 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     import os
 
-    from r2s2r import reconstruct
+    from r2s2r import _r2s2r, reconstruct
 
+    inputs = [p for p in (args.scene, args.obs, args.checkpoint) if p]
+    _r2s2r.refuse_inputs(args.out, inputs)
     out_dir = os.path.dirname(os.path.abspath(args.out))
     r = reconstruct.reconstruct(
         args.scene,
