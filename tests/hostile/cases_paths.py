@@ -349,3 +349,12 @@ CASES += [
         expect=r"would destroy the input",
     ),
 ]
+CASES.append(
+    Case(
+        name="paths/label-partial-folder-is-a-users",
+        row="data-loss",
+        argv=["label", SCENE_ARG, "--candidates", "5", "--trials", "1", "--out", "{d}/l.npz"],
+        files={"l.npz.partial/thesis.tex": "years of work"},
+        expect=r"l\.npz\.partial.*not a partial labelling run",
+    )
+)

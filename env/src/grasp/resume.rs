@@ -54,6 +54,18 @@ impl PartialStore {
             .is_some_and(|r| r == record);
         if !same {
             if dir.exists() {
+                // Only a partial folder of an earlier run (it holds run.json) is cleared: a folder
+                // of the user's that happens to have this name is left alone.
+                let ours = file.is_file() || dir.read_dir().is_ok_and(|mut d| d.next().is_none());
+                if !dir.is_dir() || !ours {
+                    return Err(GraspError::Format {
+                        path: dir.clone(),
+                        field: "(folder)".into(),
+                        reason: "exists and is not a partial labelling run (no run.json): not replaced; move it, \
+                                 or choose another --out"
+                            .into(),
+                    });
+                }
                 std::fs::remove_dir_all(&dir).map_err(io(&dir))?;
             }
             std::fs::create_dir_all(&dir).map_err(io(&dir))?;
