@@ -317,38 +317,24 @@ CASES += [
 ]
 
 # --- a file output that is the run's input (data loss) ------------------------------------------
-CASES += [
-    Case(
-        name="paths/observe-out-is-its-scene",
-        row="data-loss",
-        argv=["observe", "{d}/src/test_0000.json", "--out", "{d}/src/test_0000.json"],
-        setup=lambda d: copy_scene(d),
-        expect=r"would destroy the input",
-    ),
-    Case(
-        name="paths/label-out-is-its-scene",
-        row="data-loss",
-        argv=["label", "{d}/src/test_0000.json", "--candidates", "5", "--out", "{d}/src/test_0000.json"],
-        setup=lambda d: copy_scene(d),
-        expect=r"would destroy the input",
-    ),
-    Case(
-        name="paths/reconstruct-out-is-its-scene",
-        row="data-loss",
-        argv=["reconstruct", "{d}/obs.npz", "--scene", "{d}/src/test_0000.json", "--method", "hull"]
-        + ["--out", "{d}/src/test_0000.json"],
-        setup=lambda d: copy_scene(d) or (d / "obs.npz").write_bytes(b"PK"),
-        expect=r"would destroy the input",
-    ),
-    Case(
-        name="paths/reconstruct-out-is-its-observation",
-        row="data-loss",
-        argv=["reconstruct", "{d}/obs.npz", "--scene", "{d}/src/test_0000.json", "--method", "hull"]
-        + ["--out", "{d}/obs.npz"],
-        setup=lambda d: copy_scene(d) or (d / "obs.npz").write_bytes(b"PK"),
-        expect=r"would destroy the input",
-    ),
-]
+INPUT_SCENE, INPUT_OBS = "{d}/src/test_0000.json", "{d}/obs.npz"
+RECONSTRUCT = ["reconstruct", INPUT_OBS, "--scene", INPUT_SCENE, "--method", "hull"]
+FILE_OUTS = {
+    "observe-out-is-its-scene": ["observe", INPUT_SCENE, "--out", INPUT_SCENE],
+    "label-out-is-its-scene": ["label", INPUT_SCENE, "--candidates", "5", "--out", INPUT_SCENE],
+    "reconstruct-out-is-its-scene": [*RECONSTRUCT, "--out", INPUT_SCENE],
+    "reconstruct-out-is-its-observation": [*RECONSTRUCT, "--out", INPUT_OBS],
+}
+for why, argv in FILE_OUTS.items():
+    CASES.append(
+        Case(
+            name=f"paths/{why}",
+            row="data-loss",
+            argv=argv,
+            setup=lambda d: copy_scene(d) or (d / "obs.npz").write_bytes(b"PK"),
+            expect=r"would destroy the input",
+        )
+    )
 CASES.append(
     Case(
         name="paths/label-partial-folder-is-a-users",
