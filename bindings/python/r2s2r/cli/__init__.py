@@ -78,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         return int(args.run(args) or 0)
-    except (ValueError, FileNotFoundError, R2S2RError) as e:
+    # OSError: a file the user named cannot be read or written (missing, refused, a folder).
+    except (ValueError, OSError, R2S2RError) as e:
         print(f"r2s2r {args.verb}: error: {e}", file=sys.stderr)
         if str(e).startswith("internal error"):
             # A bug: name the input that caused it, so that the report can reproduce it.
