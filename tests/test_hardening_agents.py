@@ -146,7 +146,11 @@ def test_regress_train_cli_refuses_bad_settings_before_any_work(tmp_path, monkey
     from r2s2r.cli import main
 
     monkeypatch.chdir(tmp_path)
-    assert main(argv) == 2
+    try:
+        rc = main(argv)
+    except SystemExit as e:  # refused by the argument parser itself
+        rc = e.code
+    assert rc == 2
     err = capsys.readouterr().err
-    assert "Traceback" not in err and ("steps" in err or "lr" in err or "unet_filters" in err), err
+    assert "Traceback" not in err and any(w in err for w in ("steps", "lr", "unet")), err
     assert not (tmp_path / "o.pt").exists()
