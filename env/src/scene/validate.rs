@@ -36,10 +36,13 @@ pub const TABLE_HALF_EXTENT_RANGE: [Real; 2] = [0.05, 5.0];
 /// error (1 mm) deep, and the collision hulls sink face vertices by up to 1 mm more.
 pub const PENETRATION_TOLERANCE: Real = 0.002;
 
-/// Deepest overlap accepted in a replica, m. A replica's objects are placed from noisy clouds:
-/// a hull's lowest points carry the sensor's depth noise (SimKinect at 0.6-0.8 m: σ about
-/// 1.5 mm, extremes near 5 mm; test_0000's hull replica has a mug 2.2 mm into the table). The
-/// upside-down mug that panicked rapier was centimetres deep.
+/// Deepest an object of a replica may reach into the table, m. A replica's objects are placed
+/// from noisy clouds: a hull's lowest points carry the sensor's depth noise (SimKinect at
+/// 0.6-0.8 m: σ about 1.5 mm, extremes near 5 mm; test_0000's hull replica has a mug 2.2 mm
+/// into the table). The upside-down mug that panicked rapier was centimetres deep. Overlap
+/// between a replica's objects is not refused: it is the method's shape error (a convex hull
+/// fills a mug's handle and reaches 12 mm into its neighbour on test_0000), which the
+/// simulator resolves on the first step and the paper's replicas carry too.
 pub const REPLICA_PENETRATION_TOLERANCE: Real = 0.01;
 
 /// Largest gap below an object that still counts as resting on the table or on another object,
@@ -89,14 +92,12 @@ pub(crate) fn check_table(path: &Path, table: &super::Table, objects: usize) -> 
 
 /// Checks where `scene`'s objects stand (the scene was read from `path`): each over the table,
 /// none more than [`PENETRATION_TOLERANCE`] inside the table or another object, and each resting
-/// on the table or, through a chain of touching objects, on something that does. A replica
-/// gets [`REPLICA_PENETRATION_TOLERANCE`] instead.
+/// on the table or, through a chain of touching objects, on something that does. A replica's
+/// objects may reach [`REPLICA_PENETRATION_TOLERANCE`] into the table and overlap each other.
 pub fn validate_scene(scene: &Scene, path: &Path) -> Result<(), SceneError> {
     check_table(path, &scene.table, scene.objects.len())?;
-    let tolerance = match scene.source {
-        super::SceneSource::Replica { .. } => REPLICA_PENETRATION_TOLERANCE,
-        _ => PENETRATION_TOLERANCE,
-    };
+    let replica = matches!(scene.source, super::SceneSource::Replica { .. });
+    let tolerance = if replica { REPLICA_PENETRATION_TOLERANCE } else { PENETRATION_TOLERANCE };
     let [hx, hy] = scene.table.half_extents;
     let n = scene.objects.len();
     let mut boxes = Vec::with_capacity(n);
@@ -143,7 +144,7 @@ pub fn validate_scene(scene: &Scene, path: &Path) -> Result<(), SceneError> {
                 continue;
             }
             let (pi, pj) = (to_glam_pose(&scene.objects[i].pose), to_glam_pose(&scene.objects[j].pose));
-            let depth = penetration(&pi, si, &pj, sj, tolerance);
+            let depth = if replica { 0.0 } else { penetration(&pi, si, &pj, sj, tolerance) };
             if depth > tolerance {
                 let (a, b) = (&scene.objects[i].model.id, &scene.objects[j].model.id);
                 return Err(format_error(
@@ -321,6 +322,19 @@ pub(crate) mod test {
         assert!(e.contains("objects[1].pose") && e.contains("10.0 mm inside object cube_0"), "{e}");
         let same = Isometry3::translation(0.0, 0.0, 0.0);
         assert!(check(&[same, same]).unwrap_err().contains("inside object"));
+    }
+
+    #[test]
+    fn regress_replicas_may_overlap_each_other_but_not_sink() {
+        let mut s = scene(&[Isometry3::translation(0.0, 0.0, -0.005), Isometry3::translation(0.03, 0.0, 0.0)]);
+        s.source = SceneSource::Replica { scene: "t".into(), method: "hull".into(), notes: Vec::new() };
+        validate_scene(&s, Path::new("r.json")).unwrap();
+        s.objects[0].pose = Isometry3::translation(0.0, 0.0, -0.02);
+        let e = validate_scene(&s, Path::new("r.json")).unwrap_err().to_string();
+        assert!(e.contains("20.0 mm inside the table"), "{e}");
+        s.objects[1].pose = Isometry3::translation(0.03, 0.0, 0.3);
+        s.objects[0].pose = Isometry3::identity();
+        assert!(validate_scene(&s, Path::new("r.json")).unwrap_err().to_string().contains("floats"));
     }
 
     #[test]
