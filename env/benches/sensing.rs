@@ -92,6 +92,7 @@ fn sensing(c: &mut Criterion) {
         cameras: cams.clone(),
         depth: depths.clone(),
         masks: cams.iter().map(|k| renderer.render(k).unwrap().mask).collect(),
+        scene: None,
     };
     let (fused, _) = obs.fused_cloud().unwrap();
     let big: Vec<Point3> = fused.iter().step_by(14).copied().collect();

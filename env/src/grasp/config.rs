@@ -85,38 +85,32 @@ impl LabelConfig {
 #[cfg(test)]
 mod test {
     use super::*;
+    use crate::sensing::Intrinsics;
 
     #[test]
     fn regress_training_input_settings_are_checked_before_any_trial() {
         // These were checked only when the inputs were rendered, after every trial had run,
         // leaving a `.partial` folder behind.
-        let mut bad = Vec::new();
-        let mut c = LabelConfig::default();
-        c.observe.level = 20.0;
-        bad.push(("noise.level", c));
-        let mut c = LabelConfig::default();
-        c.tsdf.size = -1.0;
-        bad.push(("tsdf.size", c));
-        let mut c = LabelConfig::default();
-        c.observe.intrinsics.width = 0;
-        bad.push(("width", c));
-        let mut c = LabelConfig::default();
-        c.object_tsdf_resolution = 5000;
-        bad.push(("object_tsdf_resolution", c));
-        if let NoiseModel::Kinect(p) = &mut bad[0].1.observe.noise {
-            p.focal_length = f64::NAN;
-            bad.push((
-                "kinect.focal_length",
-                LabelConfig {
-                    observe: ObserveParams { level: 1.0, ..bad[0].1.observe.clone() },
-                    ..LabelConfig::default()
-                },
-            ));
-        }
+        let d = LabelConfig::default();
+        let observe = |o: ObserveParams| LabelConfig { observe: o, ..LabelConfig::default() };
+        let kinect = KinectParams { focal_length: f64::NAN, ..KinectParams::default() };
+        let bad = [
+            ("noise.level", observe(ObserveParams { level: 20.0, ..d.observe.clone() })),
+            ("kinect.focal_length", observe(ObserveParams { noise: NoiseModel::Kinect(kinect), ..d.observe.clone() })),
+            (
+                "width",
+                observe(ObserveParams {
+                    intrinsics: Intrinsics { width: 0, ..d.observe.intrinsics },
+                    ..d.observe.clone()
+                }),
+            ),
+            ("tsdf.size", LabelConfig { tsdf: TsdfParams { size: -1.0, ..d.tsdf.clone() }, ..LabelConfig::default() }),
+            ("object_tsdf_resolution", LabelConfig { object_tsdf_resolution: 5000, ..LabelConfig::default() }),
+        ];
         for (field, c) in &bad {
             let e = c.validate().unwrap_err().to_string();
             assert!(e.contains(field), "{field}: {e}");
         }
-        LabelConfig::default().validate().unwrap();
+        d.validate().unwrap();
     }
 }
