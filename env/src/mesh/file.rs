@@ -4,6 +4,32 @@ use std::path::Path;
 
 use super::{MeshError, TriMesh, read_obj, read_ply, read_stl, write_obj, write_ply, write_stl};
 
+/// Largest mesh file read, bytes. A 4-million-triangle scan is about 100 MB as binary PLY and
+/// 250 MB as OBJ; beyond that, repair and decomposition would take hours anyway. What a reader
+/// builds from a file is a small multiple of its size, so this also bounds its memory.
+pub const MAX_MESH_BYTES: u64 = 256 << 20;
+
+/// Longest line of a text mesh (OBJ, ASCII STL), bytes. The longest records are polygon faces:
+/// 1,000 corners written `v/vt/vn` with 7-digit indices are about 24 kB.
+pub const MAX_MESH_LINE_BYTES: usize = 64 << 10;
+
+/// The bytes of the mesh file at `path`: a regular file of at most [`MAX_MESH_BYTES`].
+pub(crate) fn read_mesh_bytes(path: &Path) -> Result<Vec<u8>, MeshError> {
+    crate::io::read_regular(path, MAX_MESH_BYTES).map_err(|e| MeshError::io(path, e))
+}
+
+/// Refuses text with a line longer than [`MAX_MESH_LINE_BYTES`], naming the line and its length.
+pub(crate) fn check_line_lengths(path: &Path, bytes: &[u8]) -> Result<(), MeshError> {
+    match crate::io::first_long_line(bytes, MAX_MESH_LINE_BYTES) {
+        None => Ok(()),
+        Some((line, len)) => Err(MeshError::format(
+            path,
+            format!("line {line}"),
+            format!("is {len} bytes long, over the limit of {MAX_MESH_LINE_BYTES}"),
+        )),
+    }
+}
+
 #[derive(Clone, Copy)]
 enum Format {
     Obj,

@@ -4,16 +4,26 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::{MeshError, TriMesh};
+use crate::io::quote_short;
 use crate::math::Point3;
 
 /// Reads the `v` and `f` records of an OBJ file into one mesh.
 ///
 /// Face corners may be `v`, `v/vt`, `v//vn` or `v/vt/vn`, with 1-based or negative (relative)
 /// indices; polygons are fan-triangulated. Texture coordinates, normals, materials, groups and
-/// other records are ignored.
+/// other records are ignored. Only a regular file of at most
+/// [`MAX_MESH_BYTES`](super::MAX_MESH_BYTES) is read, with lines of at most
+/// [`MAX_MESH_LINE_BYTES`](super::MAX_MESH_LINE_BYTES).
 pub fn read_obj(path: &Path) -> Result<TriMesh, MeshError> {
-    let bytes = std::fs::read(path).map_err(|e| MeshError::io(path, e))?;
-    let text = String::from_utf8_lossy(&bytes);
+    let bytes = super::read_mesh_bytes(path)?;
+    parse_obj(path, &bytes)
+}
+
+/// Parses OBJ `bytes` (`path` names them in errors), as [`read_obj`]. A face corner must be an
+/// integer index: `1.5` or `1e3` is refused, not truncated.
+pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
+    super::check_line_lengths(path, bytes)?;
+    let text = String::from_utf8_lossy(bytes);
     let mut vertices: Vec<Point3> = Vec::new();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     let mut poly: Vec<u32> = Vec::new();
@@ -29,11 +39,9 @@ pub fn read_obj(path: &Path) -> Result<TriMesh, MeshError> {
                     let w = words
                         .next()
                         .ok_or_else(|| MeshError::format(path, field("v"), format!("has {k} coordinates, needs 3")))?;
-                    *slot = w
-                        .parse::<f64>()
-                        .ok()
-                        .filter(|x| x.is_finite())
-                        .ok_or_else(|| MeshError::format(path, field("v"), format!("bad coordinate {w:?}")))?;
+                    *slot = w.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| {
+                        MeshError::format(path, field("v"), format!("bad coordinate {}", quote_short(w)))
+                    })?;
                 }
                 vertices.push(Point3::new(c[0], c[1], c[2]));
             }
@@ -51,7 +59,7 @@ pub fn read_obj(path: &Path) -> Result<TriMesh, MeshError> {
                             MeshError::format(
                                 path,
                                 field("f"),
-                                format!("corner {w:?} is not a vertex index in 1..={n} or -{n}..=-1"),
+                                format!("corner {} is not a vertex index in 1..={n} or -{n}..=-1", quote_short(w)),
                             )
                         })?;
                     poly.push(v as u32);
@@ -125,5 +133,20 @@ mod test {
         assert!(e.contains("line 4") && e.contains("\"7\""), "{e}");
         let e = read_str("hello\n").unwrap_err().to_string();
         assert!(e.contains("m.obj") && e.contains("no faces"), "{e}");
+    }
+
+    #[test]
+    fn regress_obj_face_indices_must_be_integers_in_range() {
+        let v = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+        for (corner, why) in
+            [("1.5", "1.5"), ("0", "\"0\""), ("-4", "-4"), ("99999999999999999999", "9999"), ("1e0", "1e0")]
+        {
+            let e = read_str(&format!("{v}f 1 2 {corner}\n")).unwrap_err().to_string();
+            assert!(e.contains("m.obj") && e.contains("line 4 (f)") && e.contains(why), "{corner}: {e}");
+        }
+        let e = read_str(&format!("{v}f 1 2 {}\n", "3 ".repeat(40_000))).unwrap_err().to_string();
+        assert!(e.contains("line 4") && e.contains("80006 bytes"), "{e}");
+        let e = read_str("v 0 nan 0\n").unwrap_err().to_string();
+        assert!(e.contains("line 1 (v)") && e.contains("nan"), "{e}");
     }
 }

@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use super::{MeshError, TriMesh, weld_vertices};
+use crate::io::quote_short;
 use crate::math::{Point3, Real};
 
 /// Reads a binary or ASCII STL file; corners at bit-identical positions become one vertex.
@@ -10,12 +11,21 @@ use crate::math::{Point3, Real};
 /// A file is binary when its size is exactly `84 + 50 × count` for the count at byte 80, even if
 /// its header starts with `solid` (many exporters write that); otherwise a file starting with
 /// `solid` is ASCII. Facet normals are ignored: the winding defines the orientation.
+///
+/// Only a regular file of at most [`MAX_MESH_BYTES`](super::MAX_MESH_BYTES) is read, and an ASCII
+/// file's lines are at most [`MAX_MESH_LINE_BYTES`](super::MAX_MESH_LINE_BYTES) long.
 pub fn read_stl(path: &Path) -> Result<TriMesh, MeshError> {
-    let bytes = std::fs::read(path).map_err(|e| MeshError::io(path, e))?;
-    let soup = if is_binary(&bytes) {
-        read_binary(path, &bytes)?
+    let bytes = super::read_mesh_bytes(path)?;
+    parse_stl(path, &bytes)
+}
+
+/// Parses STL `bytes` (`path` names them in errors), as [`read_stl`].
+pub fn parse_stl(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
+    let soup = if is_binary(bytes) {
+        read_binary(path, bytes)?
     } else if bytes.trim_ascii_start().starts_with(b"solid") {
-        read_ascii(path, &String::from_utf8_lossy(&bytes))?
+        super::check_line_lengths(path, bytes)?;
+        read_ascii(path, &String::from_utf8_lossy(bytes))?
     } else if bytes.len() >= 84 {
         let n = u32::from_le_bytes(bytes[80..84].try_into().expect("4 bytes")) as u64;
         let reason =
@@ -70,8 +80,17 @@ fn read_ascii(path: &Path, text: &str) -> Result<Vec<[Point3; 3]>, MeshError> {
                 let parsed: Option<Vec<Real>> =
                     c.iter().map(|w| w.parse::<Real>().ok().filter(|x| x.is_finite())).collect();
                 match parsed {
+                    Some(_) if corners.len() == 3 => {
+                        return Err(MeshError::format(path, field(), "a fourth vertex in one facet".to_string()));
+                    }
                     Some(p) if p.len() == 3 => corners.push(Point3::new(p[0], p[1], p[2])),
-                    _ => return Err(MeshError::format(path, field(), format!("bad vertex {:?}", c.join(" ")))),
+                    _ => {
+                        return Err(MeshError::format(
+                            path,
+                            field(),
+                            format!("bad vertex {}", quote_short(&c.join(" "))),
+                        ));
+                    }
                 }
             }
             Some("endloop") => {
@@ -84,7 +103,7 @@ fn read_ascii(path: &Path, text: &str) -> Result<Vec<[Point3; 3]>, MeshError> {
             }
             Some("solid" | "facet" | "outer" | "endfacet" | "endsolid") | None => {}
             Some(other) => {
-                return Err(MeshError::format(path, field(), format!("unexpected keyword {other:?}")));
+                return Err(MeshError::format(path, field(), format!("unexpected keyword {}", quote_short(other))));
             }
         }
     }
@@ -114,6 +133,7 @@ pub fn write_stl(path: &Path, mesh: &TriMesh) -> Result<(), MeshError> {
 mod test {
     use super::*;
     use crate::math::Vector3;
+    use crate::mesh::MAX_MESH_LINE_BYTES;
 
     #[test]
     fn binary_round_trip_welds_corners() {
@@ -153,5 +173,28 @@ mod test {
         std::fs::write(&path, &bytes[..bytes.len() - 7]).unwrap();
         let e = read_stl(&path).unwrap_err().to_string();
         assert!(e.contains("cut.stl") && e.contains("12 triangles") && e.contains("677 bytes"), "{e}");
+    }
+
+    #[test]
+    fn regress_stl_counts_lines_and_values_are_bounded() {
+        let p = Path::new("t.stl");
+        let mut b = vec![0u8; 80];
+        b.extend(u32::MAX.to_le_bytes());
+        b.extend([0u8; 50]);
+        let e = parse_stl(p, &b).unwrap_err().to_string();
+        assert!(e.contains("t.stl") && e.contains("triangle count") && e.contains("4294967295"), "{e}");
+        let long = format!("solid x\n{}\n", "a".repeat(MAX_MESH_LINE_BYTES + 1));
+        let e = parse_stl(p, long.as_bytes()).unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("65537 bytes"), "{e}");
+        let four = "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nvertex 1 1 0\n";
+        let e = parse_stl(p, four.as_bytes()).unwrap_err().to_string();
+        assert!(e.contains("line 7") && e.contains("fourth vertex"), "{e}");
+        let mut b = vec![0u8; 80];
+        b.extend(1u32.to_le_bytes());
+        b.extend([0u8; 12]);
+        b.extend(f32::NAN.to_le_bytes());
+        b.extend([0u8; 34]);
+        let e = parse_stl(p, &b).unwrap_err().to_string();
+        assert!(e.contains("triangle 0") && e.contains("non-finite"), "{e}");
     }
 }
