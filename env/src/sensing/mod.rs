@@ -17,7 +17,8 @@ pub use self::noise::{NoiseModel, apply_noise, view_seed};
 pub use self::normals::{NORMALS_K, estimate_normals};
 pub use self::npz::{NpyArray, npz_bytes, parse_npz};
 pub use self::observation::{
-    OBSERVATION_FORMAT_VERSION, ObjectCloudParams, Observation, ObserveParams, check_camera, observe_scene,
+    MAX_OBSERVATION_BYTES, OBSERVATION_FORMAT_VERSION, ObjectCloudParams, Observation, ObserveParams, check_camera,
+    observe_scene,
 };
 pub use self::outliers::{mean_neighbor_distances, remove_radius_outliers, remove_statistical_outliers};
 pub use self::picture::{

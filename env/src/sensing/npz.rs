@@ -84,6 +84,10 @@ impl NpyArray {
     }
 
     /// Parses `.npy` bytes (format 1.x or 2.x, C order, little-endian or single-byte dtypes).
+    ///
+    /// The shape must describe exactly the data that follows the header (its product times the
+    /// dtype's item size, without overflow), so no caller sizes anything by a shape it was not
+    /// given the bytes for; object arrays (`|O`, pickled Python objects) are refused.
     pub fn from_npy(bytes: &[u8]) -> Result<NpyArray, String> {
         if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
             return Err("not an npy array (bad magic)".into());
@@ -111,7 +115,33 @@ impl NpyArray {
             .filter(|s| !s.is_empty())
             .map(|s| s.parse::<usize>().map_err(|_| format!("bad npy shape entry {s:?}")))
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(NpyArray { descr, shape, data: bytes[start + len..].to_vec() })
+        let data = &bytes[start + len..];
+        let item = item_size(&descr)?;
+        let need = shape.iter().try_fold(item, |n, &d| n.checked_mul(d));
+        if need != Some(data.len()) {
+            let need = need.map_or("more than 2^64".to_string(), |n| n.to_string());
+            return Err(format!("shape {shape:?} of {descr} needs {need} bytes of data, the array has {}", data.len()));
+        }
+        Ok(NpyArray { descr, shape, data: data.to_vec() })
+    }
+}
+
+/// Bytes per element of a numpy `descr` such as `<f4`, `|u1` or `<U7` (UTF-32: 4 per character).
+fn item_size(descr: &str) -> Result<usize, String> {
+    let shown = crate::io::quote_short(descr);
+    let mut chars = descr.chars();
+    if !matches!(chars.next(), Some('<' | '>' | '|' | '=')) {
+        return Err(format!("dtype {shown} is not a numpy scalar type"));
+    }
+    let kind = chars.next();
+    if kind == Some('O') {
+        return Err(format!("dtype {shown} holds pickled Python objects, which are never read"));
+    }
+    let n: usize = chars.as_str().parse().map_err(|_| format!("dtype {shown} is not a numpy scalar type"))?;
+    match kind {
+        Some('U') => n.checked_mul(4).ok_or_else(|| format!("dtype {shown} is too wide")),
+        Some('b' | 'i' | 'u' | 'f' | 'c' | 'S') if n > 0 => Ok(n),
+        _ => Err(format!("dtype {shown} is not a numpy scalar type")),
     }
 }
 
@@ -179,6 +209,9 @@ pub fn npz_bytes(arrays: &[(&str, NpyArray)]) -> Result<Vec<u8>, SensingError> {
 
 /// The arrays of `.npz` bytes (stored entries only, as numpy's `savez` writes), by name without
 /// `.npy`, in archive order.
+///
+/// The entries together hold at most the archive's size: entries that overlap (a zip bomb of
+/// 65,535 entries pointing at the same bytes) cannot make the arrays outgrow the file.
 pub fn parse_npz(bytes: &[u8]) -> Result<Vec<(String, NpyArray)>, String> {
     let u16_at = |i: usize| bytes.get(i..i + 2).map(|b| u16::from_le_bytes([b[0], b[1]])).ok_or("truncated zip");
     let u32_at =
@@ -190,6 +223,7 @@ pub fn parse_npz(bytes: &[u8]) -> Result<Vec<(String, NpyArray)>, String> {
     let count = u16_at(eocd + 10)? as usize;
     let mut at = u32_at(eocd + 16)? as usize;
     let mut arrays = Vec::with_capacity(count);
+    let mut total = 0usize;
     for _ in 0..count {
         if u32_at(at)? != 0x0201_4b50 {
             return Err("bad zip central directory".into());
@@ -201,14 +235,27 @@ pub fn parse_npz(bytes: &[u8]) -> Result<Vec<(String, NpyArray)>, String> {
         let local = u32_at(at + 42)? as usize;
         let name = String::from_utf8_lossy(bytes.get(at + 46..at + 46 + name_len).ok_or("truncated zip")?).into_owned();
         if method != 0 {
-            return Err(format!("entry {name} is compressed (method {method}); only stored entries are read"));
+            let shown = crate::io::quote_short(&name);
+            return Err(format!("entry {shown} is compressed (method {method}); only stored entries are read"));
         }
         if size == u32::MAX as usize {
-            return Err(format!("entry {name} uses zip64 sizes, which are not read"));
+            let shown = crate::io::quote_short(&name);
+            return Err(format!("entry {shown} uses zip64 sizes, which are not read"));
+        }
+        let shown = crate::io::quote_short(&name);
+        total += size;
+        if total > bytes.len() {
+            return Err(format!(
+                "entry {shown} makes the entries' sizes add up to more than the file's {} bytes",
+                bytes.len()
+            ));
+        }
+        if u32_at(local)? != 0x0403_4b50 {
+            return Err(format!("entry {shown} has no local zip header at byte {local}"));
         }
         let data_at = local + 30 + u16_at(local + 26)? as usize + u16_at(local + 28)? as usize;
-        let data = bytes.get(data_at..data_at + size).ok_or("truncated zip entry")?;
-        let array = NpyArray::from_npy(data).map_err(|e| format!("{name}: {e}"))?;
+        let data = bytes.get(data_at..data_at + size).ok_or_else(|| format!("entry {shown} is truncated"))?;
+        let array = NpyArray::from_npy(data).map_err(|e| format!("entry {shown}: {e}"))?;
         arrays.push((name.trim_end_matches(".npy").to_string(), array));
         at += 46 + name_len + extra_len + comment_len;
     }
@@ -233,5 +280,52 @@ mod test {
         assert_eq!(NpyArray::from_npy(&npy).unwrap(), a);
         let s = NpyArray::from_i64(&[], &[7]);
         assert_eq!(NpyArray::from_npy(&s.to_npy()).unwrap().shape, Vec::<usize>::new());
+    }
+
+    fn one(name: &str, a: &NpyArray) -> Vec<u8> {
+        npz_bytes(&[(name, a.clone())]).unwrap()
+    }
+
+    #[test]
+    fn regress_npy_shape_must_match_the_data() {
+        let mut a = NpyArray::from_f32(&[2], &[1.0, 2.0]);
+        a.shape = vec![1 << 40, 1 << 40];
+        let e = parse_npz(&one("depth", &a)).unwrap_err();
+        assert!(
+            e.contains("depth") && e.contains("[1099511627776, 1099511627776]") && e.contains("more than 2^64"),
+            "{e}"
+        );
+        a.shape = vec![3];
+        let e = parse_npz(&one("depth", &a)).unwrap_err();
+        assert!(e.contains("needs 12 bytes") && e.contains("has 8"), "{e}");
+        let obj = NpyArray { descr: "|O".into(), shape: vec![1], data: vec![0; 8] };
+        let e = parse_npz(&one("x", &obj)).unwrap_err();
+        assert!(e.contains("\"x.npy\"") && e.contains("pickled"), "{e}");
+        let odd = NpyArray { descr: "<V0".into(), shape: vec![], data: vec![] };
+        assert!(parse_npz(&one("x", &odd)).unwrap_err().contains("not a numpy scalar type"));
+        let s = NpyArray::from_strs(&[2], &["ab", "c"]);
+        assert_eq!(parse_npz(&one("s", &s)).unwrap()[0].1, s);
+    }
+
+    #[test]
+    fn regress_npz_entries_cannot_outgrow_the_file() {
+        let b = one("a", &NpyArray::from_u8(&[1000], &[7; 1000]));
+        // The same central record three times: three entries over the one stored array.
+        let cd = b.windows(4).position(|w| w == 0x0201_4b50u32.to_le_bytes()).unwrap();
+        let eocd = b.len() - 22;
+        let record = &b[cd..eocd];
+        let mut bomb = b[..cd].to_vec();
+        (0..3).for_each(|_| bomb.extend(record));
+        let mut end = b[eocd..].to_vec();
+        end[8..10].copy_from_slice(&3u16.to_le_bytes());
+        end[10..12].copy_from_slice(&3u16.to_le_bytes());
+        end[12..16].copy_from_slice(&(3 * record.len() as u32).to_le_bytes());
+        bomb.extend(end);
+        let e = parse_npz(&bomb).unwrap_err();
+        assert!(e.contains("\"a.npy\"") && e.contains("more than the file's"), "{e}");
+        for cut in [10, b.len() / 2, b.len() - 5] {
+            assert!(parse_npz(&b[..cut]).is_err(), "truncated at {cut}");
+        }
+        assert!(parse_npz(b"not a zip at all").unwrap_err().contains("no zip end record"));
     }
 }

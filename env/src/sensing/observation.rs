@@ -18,6 +18,11 @@ use crate::scene::Scene;
 /// Version of the observation `.npz` layout, stored as its `format_version` entry.
 pub const OBSERVATION_FORMAT_VERSION: i64 = 1;
 
+/// Largest observation `.npz` read, bytes. One 640 × 480 camera takes 1.8 MB (float32 depth
+/// and uint16 masks), so this holds over 500 such cameras; reading copies the data about three
+/// times, which keeps a read under 4 GB of memory.
+pub const MAX_OBSERVATION_BYTES: u64 = 1 << 30;
+
 /// How to observe a scene.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -198,11 +203,17 @@ impl Observation {
         crate::io::write_atomic(path, &bytes).map_err(|e| SensingError::io(path, e))
     }
 
-    /// Reads a file written by [`Self::write_npz`].
+    /// Reads a file written by [`Self::write_npz`]: a regular file of at most
+    /// [`MAX_OBSERVATION_BYTES`].
     pub fn read_npz(path: &Path) -> Result<Observation, SensingError> {
+        let bytes = crate::io::read_regular(path, MAX_OBSERVATION_BYTES).map_err(|e| SensingError::io(path, e))?;
+        Self::from_npz_bytes(path, &bytes)
+    }
+
+    /// Parses the bytes of an observation `.npz` (`path` names them in errors), as [`Self::read_npz`].
+    pub fn from_npz_bytes(path: &Path, bytes: &[u8]) -> Result<Observation, SensingError> {
         let err = |reason: String| SensingError::Npz { path: path.display().to_string(), reason };
-        let bytes = std::fs::read(path).map_err(|e| SensingError::io(path, e))?;
-        let arrays = parse_npz(&bytes).map_err(err)?;
+        let arrays = parse_npz(bytes).map_err(err)?;
         let get = |name: &str| {
             arrays.iter().find(|(n, _)| n == name).map(|(_, a)| a).ok_or_else(|| err(format!("no array '{name}'")))
         };
