@@ -56,10 +56,15 @@ pub struct GripperManifest {
     pub derivation: BTreeMap<String, String>,
 }
 
+/// Largest gripper manifest read, bytes: a manifest is a dozen fields (about 1 kB, with the
+/// derivation notes of `grippers import` a few kB).
+pub const MAX_MANIFEST_BYTES: u64 = 1 << 20;
+
 impl GripperManifest {
-    /// Reads and validates a manifest file.
+    /// Reads and validates a manifest file: a regular UTF-8 file of at most [`MAX_MANIFEST_BYTES`].
     pub fn load(path: &Path) -> Result<GripperManifest, GripperError> {
-        let text = std::fs::read_to_string(path).map_err(|source| GripperError::Io { path: path.into(), source })?;
+        let text = crate::io::read_regular_text(path, MAX_MANIFEST_BYTES)
+            .map_err(|source| GripperError::Io { path: path.into(), source })?;
         let m: GripperManifest = serde_json::from_str(&text)
             .map_err(|e| GripperError::Manifest { path: path.into(), message: e.to_string() })?;
         m.validate(path)?;

@@ -18,11 +18,11 @@ pub use self::gripper_model::{
     DEFAULT_DENSITY, GripperJoint, GripperLink, GripperModel, JointKind, chain_poses, gripper_files,
 };
 pub use self::hand::{Hand, crop, find_hand, hand_robot, hands};
-pub use self::manifest::GripperManifest;
+pub use self::manifest::{GripperManifest, MAX_MANIFEST_BYTES};
 pub use self::measure::{PAD_REACH, Pads, centroid, link_points, shape_points};
 pub use self::picture::{GRIPPER_PICTURE_SIZE, gripper_picture};
 pub use self::urdf_import::Packages;
-pub use self::urdf_source::{MAX_URDF_BYTES, MAX_URDF_DEPTH, UrdfSource};
+pub use self::urdf_source::{MAX_DAE_DEPTH, MAX_URDF_BYTES, MAX_URDF_DEPTH, UrdfSource};
 pub use self::validate::{CLOSING_SHARE, TCP_SLACK, WIDTH_SLACK};
 
 mod derive;

@@ -7,7 +7,7 @@ use rapier3d::prelude::{MassProperties, SharedShape};
 use urdf_rs::{Geometry, JointType};
 
 use super::gripper_model::Parts;
-use super::urdf_source::UrdfSource;
+use super::urdf_source::{MAX_DAE_DEPTH, UrdfSource, check_xml_depth};
 use super::{DEFAULT_DENSITY, GripperError, GripperJoint, GripperLink, GripperManifest, GripperModel, JointKind};
 use crate::math::{Isometry3, Point3, Real, Translation3, UnitQuaternion, Vector3, to_glam_pose, to_glam_vector};
 use crate::sim::collision_hull;
@@ -497,11 +497,15 @@ fn resolve_uri(uri: &str, urdf_dir: &Path, packages: &Packages) -> Result<PathBu
 }
 
 /// The vertices of a mesh file: OBJ, STL and PLY through `crate::mesh`, COLLADA through
-/// mesh-loader (only the `<triangles>`/`<polylist>` positions matter for a hull).
+/// mesh-loader (only the `<triangles>`/`<polylist>` positions matter for a hull). A COLLADA file
+/// is bounded like the other meshes (a regular file of at most `MAX_MESH_BYTES`) and its nesting
+/// by [`MAX_DAE_DEPTH`] before mesh-loader parses it.
 fn read_points(path: &Path) -> Result<Vec<Point3>, String> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     if ext == "dae" {
-        let scene = mesh_loader::Loader::default().load_collada(path).map_err(|e| e.to_string())?;
+        let bytes = crate::io::read_regular(path, crate::mesh::MAX_MESH_BYTES).map_err(|e| e.to_string())?;
+        check_xml_depth(&bytes, MAX_DAE_DEPTH)?;
+        let scene = mesh_loader::Loader::default().load_collada_from_slice(&bytes, path).map_err(|e| e.to_string())?;
         let pts: Vec<Point3> = scene
             .meshes
             .iter()
@@ -513,4 +517,24 @@ fn read_points(path: &Path) -> Result<Vec<Point3>, String> {
         return Ok(pts);
     }
     crate::mesh::read_mesh(path).map(|m| m.vertices).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn regress_dae_nesting_is_bounded_before_mesh_loader() {
+        // Nested 200,000 deep, mesh-loader crashed the process (a segfault, no message).
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("deep.dae");
+        let n = 200_000;
+        std::fs::write(&p, format!("<COLLADA>{}{}</COLLADA>", "<node>".repeat(n), "</node>".repeat(n))).unwrap();
+        let e = read_points(&p).unwrap_err();
+        assert!(e.contains("<node>") && e.contains("depth 129") && e.contains("deeper than 128"), "{e}");
+        let folder = dir.path().join("folder.dae");
+        std::fs::create_dir(&folder).unwrap();
+        let e = read_points(&folder).unwrap_err();
+        assert!(e.contains("not a regular file"), "{e}");
+    }
 }

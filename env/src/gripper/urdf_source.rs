@@ -8,8 +8,14 @@ use quick_xml::events::Event;
 use super::GripperError;
 
 /// Deepest element nesting accepted. A real URDF nests about 6 deep (robot, link, collision,
-/// geometry, mesh); the recursive XML parser under urdf-rs overflows the stack near 100,000.
+/// geometry, mesh: the shipped ones 5); the recursive XML parser under urdf-rs overflows the
+/// stack near 100,000.
 pub const MAX_URDF_DEPTH: usize = 64;
+
+/// Deepest element nesting accepted in a COLLADA (`.dae`) mesh. The shipped finger pad nests 8
+/// deep; CAD and Blender exports add one level per node of their scene tree, rarely past 30.
+/// mesh-loader's parser recurses per level and crashed (a segfault) on 200,000.
+pub const MAX_DAE_DEPTH: usize = 128;
 
 /// Largest URDF file read, bytes. The largest arm-plus-hand URDFs we know are about 200 kB.
 pub const MAX_URDF_BYTES: u64 = 32 << 20;
@@ -24,24 +30,18 @@ pub struct UrdfSource {
 }
 
 impl UrdfSource {
-    /// Reads the URDF at `path`.
+    /// Reads the URDF at `path`: a regular UTF-8 file of at most [`MAX_URDF_BYTES`].
     pub fn read(path: &Path) -> Result<UrdfSource, GripperError> {
-        let io = |source| GripperError::Io { path: path.into(), source };
-        let size = std::fs::metadata(path).map_err(io)?.len();
-        if size > MAX_URDF_BYTES {
-            return Err(GripperError::BadElement {
-                path: path.into(),
-                element: "file".into(),
-                value: format!("{size} bytes"),
-                reason: format!("a URDF larger than {MAX_URDF_BYTES} bytes is not read"),
-            });
-        }
-        let text = std::fs::read_to_string(path).map_err(io)?;
+        let text = crate::io::read_regular_text(path, MAX_URDF_BYTES)
+            .map_err(|source| GripperError::Io { path: path.into(), source })?;
         Self::parse(path, &text)
     }
 
-    /// Parses URDF `text`; `path` names it in errors.
+    /// Parses URDF `text`; `path` names it in errors. Nesting deeper than [`MAX_URDF_DEPTH`]
+    /// is refused before urdf-rs sees the text.
     pub fn parse(path: &Path, text: &str) -> Result<UrdfSource, GripperError> {
+        check_xml_depth(text.as_bytes(), MAX_URDF_DEPTH)
+            .map_err(|message| GripperError::Parse { path: path.into(), message })?;
         let (kept, skipped) = strip_foreign(path, text)?;
         let robot = urdf_rs::read_from_string(&kept)
             .map_err(|e| GripperError::Parse { path: path.into(), message: e.to_string() })?;
@@ -58,6 +58,37 @@ impl UrdfSource {
             ));
         }
         Ok(UrdfSource { robot, notes })
+    }
+}
+
+/// Refuses XML `text` whose elements nest deeper than `limit`, or that is not well-formed, with
+/// the element, its byte offset and its depth. One cheap streaming pass: the recursive parsers
+/// that read URDF and COLLADA afterwards overflow the stack on deep nesting.
+pub(super) fn check_xml_depth(text: &[u8], limit: usize) -> Result<(), String> {
+    let mut reader = quick_xml::Reader::from_reader(text);
+    let mut buf = Vec::new();
+    let mut depth = 0usize;
+    loop {
+        let start = reader.buffer_position();
+        let event = reader
+            .read_event_into(&mut buf)
+            .map_err(|e| format!("XML error at byte {}: {e}", reader.error_position()))?;
+        match event {
+            Event::Start(e) => {
+                depth += 1;
+                if depth > limit {
+                    let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+                    return Err(format!(
+                        "element <{}> at byte {start}: depth {depth}: elements nest deeper than {limit}",
+                        crate::io::quote_short(&name).trim_matches('"')
+                    ));
+                }
+            }
+            Event::End(_) => depth = depth.saturating_sub(1),
+            Event::Eof => return Ok(()),
+            _ => {}
+        }
+        buf.clear();
     }
 }
 
@@ -100,14 +131,6 @@ fn strip_foreign(path: &Path, text: &str) -> Result<(String, Skipped), GripperEr
         match event {
             Event::Start(e) => {
                 depth += 1;
-                if depth > MAX_URDF_DEPTH {
-                    return Err(GripperError::BadElement {
-                        path: path.into(),
-                        element: format!("<{}> at byte {start}", String::from_utf8_lossy(e.name().as_ref())),
-                        value: format!("depth {depth}"),
-                        reason: format!("elements nest deeper than {MAX_URDF_DEPTH}: not a URDF"),
-                    });
-                }
                 if foreign.is_none() && e.name().prefix().is_some() {
                     note(e.name().as_ref());
                     foreign = Some((depth, start));
@@ -175,5 +198,17 @@ mod tests {
         let deep = format!("<robot name=\"r\">{}{}</robot>", "<a>".repeat(200_000), "</a>".repeat(200_000));
         let e = UrdfSource::parse(Path::new("deep.urdf"), &deep).unwrap_err().to_string();
         assert!(e.contains("deep.urdf") && e.contains("nest deeper"), "{e}");
+    }
+
+    #[test]
+    fn regress_xml_depth_is_checked_once_for_urdf_and_dae() {
+        let nest = |n: usize| format!("<robot name=\"r\">{}{}</robot>", "<a>".repeat(n), "</a>".repeat(n));
+        assert!(check_xml_depth(nest(MAX_URDF_DEPTH - 1).as_bytes(), MAX_URDF_DEPTH).is_ok());
+        let e = check_xml_depth(nest(MAX_URDF_DEPTH).as_bytes(), MAX_URDF_DEPTH).unwrap_err();
+        assert!(e.contains("<a> at byte") && e.contains("depth 65"), "{e}");
+        let e = check_xml_depth(b"<robot><link></robot>", MAX_URDF_DEPTH).unwrap_err();
+        assert!(e.contains("XML error at byte"), "{e}");
+        let e = UrdfSource::read(Path::new("/dev/zero")).unwrap_err().to_string();
+        assert!(e.contains("/dev/zero") && e.contains("character device"), "{e}");
     }
 }

@@ -9,7 +9,7 @@ pub use self::error::ObjectError;
 pub use self::import::{ImportParams, ImportReport, UpAxis, import_object};
 pub use self::model::ObjectModel;
 pub use self::model_cache::ModelCache;
-pub use self::object_file::{OBJECT_FORMAT, load_object, save_object};
+pub use self::object_file::{MAX_OBJECT_FILE_BYTES, OBJECT_FORMAT, load_object, save_object};
 pub use self::object_set::{ObjectSet, ObjectSetParams, Split};
 pub use self::recipe::{ObjectRecipe, Shape};
 pub use self::shapes::{BottleShape, BowlShape, CanShape, MugShape};

@@ -53,12 +53,17 @@ pub fn save_object(model: &ObjectModel, dir: &Path, provenance: serde_json::Valu
     Ok(path)
 }
 
-/// Reads an object file and its meshes.
+/// Largest object file read, bytes: an object file is a dozen fields and a provenance note
+/// (under 1 kB); its meshes are separate files.
+pub const MAX_OBJECT_FILE_BYTES: u64 = 1 << 20;
+
+/// Reads an object file (a regular file of at most [`MAX_OBJECT_FILE_BYTES`]) and its meshes.
 pub fn load_object(path: &Path) -> Result<ObjectModel, ObjectError> {
     let fmt = |field: &str, reason: String| {
         ObjectError::Mesh(MeshError::Format { path: path.to_path_buf(), field: field.into(), reason })
     };
-    let bytes = std::fs::read(path).map_err(|e| ObjectError::Mesh(MeshError::Io { path: path.into(), source: e }))?;
+    let bytes = crate::io::read_regular(path, MAX_OBJECT_FILE_BYTES)
+        .map_err(|e| ObjectError::Mesh(MeshError::Io { path: path.into(), source: e }))?;
     let file: ObjectFile = serde_json::from_slice(&bytes).map_err(|e| fmt("(json)", e.to_string()))?;
     if file.format != OBJECT_FORMAT || file.version != 1 {
         return Err(fmt(

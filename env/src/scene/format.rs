@@ -22,6 +22,10 @@ pub const SCENE_FORMAT: &str = "r2s2r-scene";
 /// The version this build reads and writes.
 pub const SCENE_VERSION: u32 = 1;
 
+/// Largest scene file read, bytes. The shipped scenes take about 450 bytes an object (4.8 kB
+/// for 10 objects); 16 MiB is over 30,000 objects, far past any table.
+pub const MAX_SCENE_BYTES: u64 = 16 << 20;
+
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SceneFile {
@@ -104,9 +108,15 @@ pub fn save_scene(scene: &Scene, dir: &Path) -> Result<PathBuf, SceneError> {
     Ok(path)
 }
 
-/// Reads a scene file and the meshes it references.
+/// Reads a scene file (a regular file of at most [`MAX_SCENE_BYTES`]) and the meshes it references.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
     load_scene_cached(path, &mut HashMap::new())
+}
+
+/// Parses scene JSON `bytes` as if read from `path` (which names them in errors; meshes are
+/// read beside it), as [`load_scene`].
+pub fn parse_scene(path: &Path, bytes: &[u8]) -> Result<Scene, SceneError> {
+    parse_scene_cached(path, bytes, &mut HashMap::new())
 }
 
 /// Reads every `*.json` scene in `dir`, in file-name order, sharing meshes between scenes.
@@ -127,12 +137,21 @@ pub fn load_scene_dir(dir: &Path) -> Result<Vec<Scene>, SceneError> {
 }
 
 fn load_scene_cached(path: &Path, cache: &mut HashMap<PathBuf, Arc<ObjectModel>>) -> Result<Scene, SceneError> {
+    let bytes = crate::io::read_regular(path, MAX_SCENE_BYTES)
+        .map_err(|e| SceneError::Io { path: path.to_path_buf(), source: e })?;
+    parse_scene_cached(path, &bytes, cache)
+}
+
+fn parse_scene_cached(
+    path: &Path,
+    bytes: &[u8],
+    cache: &mut HashMap<PathBuf, Arc<ObjectModel>>,
+) -> Result<Scene, SceneError> {
     let fmt =
         |field: &str, reason: String| SceneError::Format { path: path.to_path_buf(), field: field.into(), reason };
-    let bytes = std::fs::read(path).map_err(|e| SceneError::Io { path: path.to_path_buf(), source: e })?;
     // Check the header first so that a file of another format or version gets that message,
-    // not a complaint about some field deep inside.
-    let header: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| fmt("(json)", e.to_string()))?;
+    // not a complaint about some field deep inside. serde_json refuses nesting past 128 levels.
+    let header: serde_json::Value = serde_json::from_slice(bytes).map_err(|e| fmt("(json)", e.to_string()))?;
     match header.get("format").and_then(|f| f.as_str()) {
         Some(SCENE_FORMAT) => {}
         other => return Err(fmt("format", format!("expected {SCENE_FORMAT:?}, found {other:?}"))),
@@ -196,4 +215,24 @@ fn load_scene_cached(path: &Path, cache: &mut HashMap<PathBuf, Arc<ObjectModel>>
         objects.push(SceneObject { pose, model });
     }
     Ok(Scene { id: file.id, source: file.source, seed: file.seed, table: file.table, objects })
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn regress_scene_file_is_bounded_and_regular() {
+        let dir = tempfile::tempdir().unwrap();
+        let big = dir.path().join("big.json");
+        let f = std::fs::File::create(&big).unwrap();
+        f.set_len(MAX_SCENE_BYTES + 1).unwrap();
+        let e = load_scene(&big).unwrap_err().to_string();
+        assert!(e.contains("big.json") && e.contains("file size 16777217 bytes"), "{e}");
+        let e = load_scene(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("a directory, not a regular file"), "{e}");
+        let deep = format!("{}{}", "[".repeat(100_000), "]".repeat(100_000));
+        let e = parse_scene(&dir.path().join("deep.json"), deep.as_bytes()).unwrap_err().to_string();
+        assert!(e.contains("deep.json") && e.contains("recursion limit"), "{e}");
+    }
 }

@@ -3,7 +3,9 @@
 //! A replica is a [`Scene`] too; only its [`SceneSource`] differs.
 
 pub use self::error::SceneError;
-pub use self::format::{SCENE_FORMAT, SCENE_VERSION, load_scene, load_scene_dir, save_scene};
+pub use self::format::{
+    MAX_SCENE_BYTES, SCENE_FORMAT, SCENE_VERSION, load_scene, load_scene_dir, parse_scene, save_scene,
+};
 pub use self::rearrange::rearrange_scene;
 pub use self::sample::{SceneParams, sample_scene, scene_seed};
 pub use self::scene::{Scene, SceneObject, SceneSource, Table};
