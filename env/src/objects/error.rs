@@ -39,6 +39,27 @@ pub enum ObjectError {
         /// A suggested `--scale`, when one unit mistake explains the size (may be empty).
         hint: String,
     },
+    /// An imported mesh encloses (almost) no volume: a sheet, an open shell or a triangle soup
+    /// that repair closed around nothing, which would make an object of no mass.
+    #[error(
+        "{}: enclosed volume {volume:.3e} m³ is degenerate ({fraction:.2e} of its {box_volume:.3e} m³ bounding box; \
+         a solid needs at least {min_fraction} of its box and {min_volume:e} m³)",
+        path.display()
+    )]
+    DegenerateVolume {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Enclosed volume after repair and scaling, m³.
+        volume: f64,
+        /// Volume of the axis-aligned bounding box, m³.
+        box_volume: f64,
+        /// `volume / box_volume`.
+        fraction: f64,
+        /// The least fraction of the box accepted.
+        min_fraction: f64,
+        /// The least volume accepted, m³.
+        min_volume: f64,
+    },
     /// Reading or writing the mesh failed.
     #[error(transparent)]
     Mesh(#[from] MeshError),

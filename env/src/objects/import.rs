@@ -94,6 +94,14 @@ pub struct ImportReport {
 /// Smallest and largest extent of a household object, m.
 const SIZE_RANGE: (Real, Real) = (0.01, 1.0);
 
+/// Least enclosed volume of an imported object as a fraction of its bounding box. The shipped
+/// objects fill 0.08 (bowls) to 0.78 (cans) of theirs; a cup with 0.5 mm walls fills about 0.02.
+/// 300 random triangles, repaired, enclosed 4e-19 m³ (an object of 2e-16 kg).
+pub const MIN_VOLUME_FRACTION: Real = 1e-3;
+
+/// Least enclosed volume of an imported object, m³ (10 mm³: a 1 cm coin 1 mm thick is 80 mm³).
+pub const MIN_VOLUME: Real = 1e-8;
+
 /// Reads, scales, turns z-up, repairs, recentres and decomposes an object mesh.
 ///
 /// The result is in the canonical frame: metres, z up, centred in x and y on its bounding box,
@@ -130,6 +138,7 @@ pub fn import_object(path: &Path, params: &ImportParams) -> Result<(ObjectModel,
     let (lo, hi) = mesh.aabb();
     let extent = hi - lo;
     check_size(path, extent.max(), params.scale)?;
+    check_volume(path, mesh.volume(), extent)?;
 
     let (parts, cached) = match &params.cache_dir {
         Some(dir) => convex_decompose_cached(&mesh, &params.decomposition, dir)?,
@@ -163,6 +172,23 @@ fn canonical(mesh: TriMesh) -> TriMesh {
     TriMesh { vertices: mesh.vertices.iter().map(|p| p + shift).collect(), triangles: mesh.triangles }
 }
 
+fn check_volume(path: &Path, volume: Real, extent: Vector3) -> Result<(), ObjectError> {
+    let box_volume = extent.x * extent.y * extent.z;
+    let fraction = volume / box_volume;
+    // Written so that a NaN volume or a flat box (fraction NaN or infinite) is refused too.
+    if volume >= MIN_VOLUME && fraction >= MIN_VOLUME_FRACTION && fraction <= 1.0 + 1e-9 {
+        return Ok(());
+    }
+    Err(ObjectError::DegenerateVolume {
+        path: path.to_path_buf(),
+        volume,
+        box_volume,
+        fraction,
+        min_fraction: MIN_VOLUME_FRACTION,
+        min_volume: MIN_VOLUME,
+    })
+}
+
 fn check_size(path: &Path, largest: Real, scale: Real) -> Result<(), ObjectError> {
     let (min, max) = SIZE_RANGE;
     if (min..=max).contains(&largest) {
@@ -177,4 +203,46 @@ fn check_size(path: &Path, largest: Real, scale: Real) -> Result<(), ObjectError
         .map(|(f, unit)| format!("; it looks like {unit}: try --scale {}", scale * f))
         .unwrap_or_default();
     Err(ObjectError::BadSize { path: path.to_path_buf(), largest, hint })
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+    use crate::math::Point3;
+    use rand::{Rng, SeedableRng};
+
+    fn import_mesh(mesh: &TriMesh) -> Result<ObjectModel, ObjectError> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("soup.obj");
+        crate::mesh::write_obj(&path, mesh).unwrap();
+        import_object(&path, &ImportParams::new("soup", Category::Can)).map(|(m, _)| m)
+    }
+
+    #[test]
+    fn regress_random_triangles_are_not_imported_as_a_weightless_can() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut soup = TriMesh::default();
+        for i in 0..300u32 {
+            for _ in 0..3 {
+                soup.vertices.push(Point3::new(rng.random::<Real>(), rng.random(), rng.random()) * 0.1);
+            }
+            soup.triangles.push([3 * i, 3 * i + 1, 3 * i + 2]);
+        }
+        let e = import_mesh(&soup).unwrap_err().to_string();
+        assert!(e.contains("soup.obj") && (e.contains("degenerate") || e.contains("watertight")), "{e}");
+        // A closed tetrahedron 1 µm high over a 10 cm triangle encloses 1.7e-9 m³.
+        let p = |x, y, z| Point3::new(x, y, z);
+        let flat = TriMesh {
+            vertices: vec![p(0.0, 0.0, 0.0), p(0.1, 0.0, 0.0), p(0.0, 0.1, 0.0), p(0.03, 0.03, 1e-6)],
+            triangles: vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]],
+        };
+        let e = import_mesh(&flat).unwrap_err().to_string();
+        assert!(e.contains("soup.obj") && e.contains("enclosed volume 1.667e-9 m³ is degenerate"), "{e}");
+        assert!(import_mesh(&TriMesh::cuboid(Vector3::new(0.1, 0.1, 0.1))).is_ok());
+        let x = Path::new("x.ply");
+        let e = check_volume(x, 1e-7, Vector3::new(0.5, 0.5, 0.5)).unwrap_err().to_string();
+        assert!(e.contains("x.ply") && e.contains("8.00e-7 of its 1.250e-1 m³ bounding box"), "{e}");
+        assert!(check_volume(x, Real::NAN, Vector3::new(0.5, 0.5, 0.5)).is_err());
+        assert!(check_volume(x, 1e-6, Vector3::new(0.5, 0.5, 0.0)).is_err());
+    }
 }
