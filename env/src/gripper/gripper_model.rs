@@ -192,6 +192,19 @@ impl GripperModel {
         super::urdf_import::import(urdf_path, manifest, manifest_path, package_root)
     }
 
+    /// [`Self::load`] of URDF `text` as if read from `urdf_path` (which names it in errors and
+    /// whose folder resolves mesh files), with a loaded `manifest`.
+    pub fn from_urdf_text(
+        urdf_path: &Path,
+        text: &str,
+        manifest: GripperManifest,
+        manifest_path: &Path,
+        package_root: Option<&Path>,
+    ) -> Result<GripperModel, GripperError> {
+        let source = super::urdf_source::UrdfSource::parse(urdf_path, text)?;
+        super::urdf_import::import_source(urdf_path, source, manifest, manifest_path, package_root)
+    }
+
     /// Builds the model from its parts, checks the manifest against the geometry (`manifest_path`
     /// names it in errors) and sets the motors' caps by the force rule.
     pub(super) fn assemble(

@@ -54,7 +54,17 @@ pub(super) fn import(
     manifest_path: &Path,
     package_root: Option<&Path>,
 ) -> Result<GripperModel, GripperError> {
-    let source = UrdfSource::read(path)?;
+    import_source(path, UrdfSource::read(path)?, manifest, manifest_path, package_root)
+}
+
+/// [`import`] of an already parsed URDF (`path` names it and its folder resolves mesh files).
+pub(super) fn import_source(
+    path: &Path,
+    source: UrdfSource,
+    manifest: GripperManifest,
+    manifest_path: &Path,
+    package_root: Option<&Path>,
+) -> Result<GripperModel, GripperError> {
     let mut notes = source.notes;
     let robot = hand_holding(source.robot, &manifest.drive_joint, &mut notes);
     let packages = Packages { named: Vec::new(), root: package_root.map(Path::to_path_buf) };
