@@ -106,7 +106,8 @@ pub fn gripper_files(path: &Path) -> Result<(std::path::PathBuf, std::path::Path
         return Err(io(std::io::Error::new(std::io::ErrorKind::NotFound, "no gripper folder or URDF file here")));
     };
     let manifest = dir.join("manifest.json");
-    if !manifest.is_file() {
+    // Anything there (a FIFO, a folder) is left to the manifest reader, which says what it is.
+    if !manifest.exists() && !manifest.is_symlink() {
         return Err(GripperError::Io {
             path: manifest,
             source: std::io::Error::new(

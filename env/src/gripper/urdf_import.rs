@@ -497,13 +497,14 @@ fn resolve_uri(uri: &str, urdf_dir: &Path, packages: &Packages) -> Result<PathBu
     }
     if let Some(rest) = uri.strip_prefix("file://") {
         let p = urdf_dir.join(rest);
-        return if p.is_file() { Ok(p) } else { Err(format!("{} does not exist", p.display())) };
+        return if p.exists() { Ok(p) } else { Err(format!("{} does not exist", p.display())) };
     }
     if let Some((scheme, _)) = uri.split_once("://") {
         return Err(format!("URI scheme {scheme}:// is not supported (use package://, file:// or a path)"));
     }
+    // Anything there (a FIFO, a folder) is left to the mesh reader, which says what it is.
     let p = urdf_dir.join(uri);
-    if p.is_file() { Ok(p) } else { Err(format!("{} does not exist", p.display())) }
+    if p.exists() { Ok(p) } else { Err(format!("{} does not exist", p.display())) }
 }
 
 /// The vertices of a mesh file: OBJ, STL and PLY through `crate::mesh`, COLLADA through

@@ -167,7 +167,10 @@ fn parse_scene_cached(
     let header: serde_json::Value = serde_json::from_slice(bytes).map_err(|e| fmt("(json)", e.to_string()))?;
     match header.get("format").and_then(|f| f.as_str()) {
         Some(SCENE_FORMAT) => {}
-        other => return Err(fmt("format", format!("expected {SCENE_FORMAT:?}, found {other:?}"))),
+        other => {
+            let found = other.map_or("none".to_string(), crate::io::quote_short);
+            return Err(fmt("format", format!("expected {SCENE_FORMAT:?}, found {found}")));
+        }
     }
     match header.get("version").and_then(|v| v.as_u64()) {
         Some(v) if v == SCENE_VERSION as u64 => {}

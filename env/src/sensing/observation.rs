@@ -225,6 +225,13 @@ impl Observation {
         let &[k, h, w] = depth.shape.as_slice() else {
             return Err(err(format!("depth has shape {:?}, not (K,H,W)", depth.shape)));
         };
+        // With every side at least 1, K·H·W floats fit in the file, so no size below overflows.
+        if k == 0 || h == 0 || w == 0 {
+            return Err(err(format!(
+                "depth has shape {:?}: an empty side (K, H and W must be at least 1)",
+                depth.shape
+            )));
+        }
         let typed = |name: &str, a: Option<Vec<f64>>, n: usize| {
             a.filter(|v| v.len() == n).ok_or_else(|| err(format!("{name}: wrong dtype or size")))
         };
@@ -246,5 +253,23 @@ impl Observation {
             obs.masks.push(mv[i * n..(i + 1) * n].to_vec());
         }
         Ok(obs)
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn regress_observation_sides_are_checked_before_sizes_are_multiplied() {
+        // (2^62, 0, 0) holds no data, so its shape matches; K·9 intrinsics would overflow.
+        let empty = |shape: &[usize]| NpyArray { descr: "<f4".into(), shape: shape.to_vec(), data: Vec::new() };
+        let bytes = npz_bytes(&[
+            ("format_version", NpyArray::from_i64(&[], &[OBSERVATION_FORMAT_VERSION])),
+            ("depth", empty(&[1 << 62, 0, 0])),
+        ])
+        .unwrap();
+        let e = Observation::from_npz_bytes(Path::new("o.npz"), &bytes).unwrap_err().to_string();
+        assert!(e.contains("o.npz") && e.contains("[4611686018427387904, 0, 0]: an empty side"), "{e}");
     }
 }
