@@ -150,7 +150,9 @@ impl From<Error> for PyErr {
             Error::Output(OutputError::Io { .. }) => R2S2RError::new_err(e_to_string(&e)),
             Error::Output(ref o) => PyFileExistsError::new_err(o.to_string()),
             Error::Serve(e) => PyValueError::new_err(e.to_string()),
-            Error::Panic(m) => R2S2RError::new_err(format!("internal error (please report): {m}")),
+            Error::Panic(m) => R2S2RError::new_err(format!(
+                "internal error: r2s2r panicked, which is a bug; please report it with the call and the input files that caused it: {m}"
+            )),
             Error::Scene(SceneError::BadParameter { .. })
             | Error::Object(ObjectError::UnknownCategory(_) | ObjectError::UnknownUpAxis(_))
             | Error::Reconstruct(ReconstructError::BadParameter { .. })
