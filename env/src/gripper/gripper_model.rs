@@ -106,7 +106,8 @@ pub fn gripper_files(path: &Path) -> Result<(std::path::PathBuf, std::path::Path
         return Err(io(std::io::Error::new(std::io::ErrorKind::NotFound, "no gripper folder or URDF file here")));
     };
     let manifest = dir.join("manifest.json");
-    if !manifest.is_file() {
+    // Anything there (a FIFO, a folder) is left to the manifest reader, which says what it is.
+    if !manifest.exists() && !manifest.is_symlink() {
         return Err(GripperError::Io {
             path: manifest,
             source: std::io::Error::new(
@@ -193,6 +194,19 @@ impl GripperModel {
     ) -> Result<GripperModel, GripperError> {
         let manifest = GripperManifest::load(manifest_path)?;
         super::urdf_import::import(urdf_path, manifest, manifest_path, package_root)
+    }
+
+    /// [`Self::load`] of URDF `text` as if read from `urdf_path` (which names it in errors and
+    /// whose folder resolves mesh files), with a loaded `manifest`.
+    pub fn from_urdf_text(
+        urdf_path: &Path,
+        text: &str,
+        manifest: GripperManifest,
+        manifest_path: &Path,
+        package_root: Option<&Path>,
+    ) -> Result<GripperModel, GripperError> {
+        let source = super::urdf_source::UrdfSource::parse(urdf_path, text)?;
+        super::urdf_import::import_source(urdf_path, source, manifest, manifest_path, package_root)
     }
 
     /// Builds the model from its parts, checks the manifest against the geometry (`manifest_path`

@@ -18,6 +18,11 @@ use crate::scene::Scene;
 /// Version of the observation `.npz` layout, stored as its `format_version` entry.
 pub const OBSERVATION_FORMAT_VERSION: i64 = 1;
 
+/// Largest observation `.npz` read, bytes. One 640 × 480 camera takes 1.8 MB (float32 depth
+/// and uint16 masks), so this holds over 500 such cameras; reading copies the data about three
+/// times, which keeps a read under 4 GB of memory.
+pub const MAX_OBSERVATION_BYTES: u64 = 1 << 30;
+
 /// How to observe a scene.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -232,11 +237,17 @@ impl Observation {
         crate::io::write_atomic(path, &bytes).map_err(|e| SensingError::io(path, e))
     }
 
-    /// Reads a file written by [`Self::write_npz`].
+    /// Reads a file written by [`Self::write_npz`]: a regular file of at most
+    /// [`MAX_OBSERVATION_BYTES`].
     pub fn read_npz(path: &Path) -> Result<Observation, SensingError> {
+        let bytes = crate::io::read_regular(path, MAX_OBSERVATION_BYTES).map_err(|e| SensingError::io(path, e))?;
+        Self::from_npz_bytes(path, &bytes)
+    }
+
+    /// Parses the bytes of an observation `.npz` (`path` names them in errors), as [`Self::read_npz`].
+    pub fn from_npz_bytes(path: &Path, bytes: &[u8]) -> Result<Observation, SensingError> {
         let err = |reason: String| SensingError::Npz { path: path.display().to_string(), reason };
-        let bytes = std::fs::read(path).map_err(|e| SensingError::io(path, e))?;
-        let arrays = parse_npz(&bytes).map_err(err)?;
+        let arrays = parse_npz(bytes).map_err(err)?;
         let get = |name: &str| {
             arrays.iter().find(|(n, _)| n == name).map(|(_, a)| a).ok_or_else(|| err(format!("no array '{name}'")))
         };
@@ -248,6 +259,13 @@ impl Observation {
         let &[k, h, w] = depth.shape.as_slice() else {
             return Err(err(format!("depth has shape {:?}, not (K,H,W)", depth.shape)));
         };
+        // With every side at least 1, K·H·W floats fit in the file, so no size below overflows.
+        if k == 0 || h == 0 || w == 0 {
+            return Err(err(format!(
+                "depth has shape {:?}: an empty side (K, H and W must be at least 1)",
+                depth.shape
+            )));
+        }
         let typed = |name: &str, a: Option<Vec<f64>>, n: usize| {
             a.filter(|v| v.len() == n).ok_or_else(|| err(format!("{name}: wrong dtype or size")))
         };
@@ -363,5 +381,23 @@ mod test {
         let e = observation(0.5, 3, None).check_scene("test_0000", 2).unwrap_err().to_string();
         assert!(e.contains("instance id 3") && e.contains("has 2 objects"), "{e}");
         observation(0.5, super::super::TABLE_ID, None).check_scene("test_0000", 2).unwrap();
+    }
+}
+
+#[cfg(test)]
+mod test {
+    use super::*;
+
+    #[test]
+    fn regress_observation_sides_are_checked_before_sizes_are_multiplied() {
+        // (2^62, 0, 0) holds no data, so its shape matches; K·9 intrinsics would overflow.
+        let empty = |shape: &[usize]| NpyArray { descr: "<f4".into(), shape: shape.to_vec(), data: Vec::new() };
+        let bytes = npz_bytes(&[
+            ("format_version", NpyArray::from_i64(&[], &[OBSERVATION_FORMAT_VERSION])),
+            ("depth", empty(&[1 << 62, 0, 0])),
+        ])
+        .unwrap();
+        let e = Observation::from_npz_bytes(Path::new("o.npz"), &bytes).unwrap_err().to_string();
+        assert!(e.contains("o.npz") && e.contains("[4611686018427387904, 0, 0]: an empty side"), "{e}");
     }
 }
