@@ -276,11 +276,6 @@ mod test {
         let got: Vec<_> = back.objects.iter().map(|o| (o.model.id.as_str(), o.model.mass, o.model.friction)).collect();
         assert_eq!(got, [("cube_0", 0.1, 0.5), ("cube_0", 0.7, 0.3)]);
     }
-}
-
-#[cfg(test)]
-mod test {
-    use super::*;
 
     #[test]
     fn regress_scene_file_is_bounded_and_regular() {

@@ -382,11 +382,6 @@ mod test {
         assert!(e.contains("instance id 3") && e.contains("has 2 objects"), "{e}");
         observation(0.5, super::super::TABLE_ID, None).check_scene("test_0000", 2).unwrap();
     }
-}
-
-#[cfg(test)]
-mod test {
-    use super::*;
 
     #[test]
     fn regress_observation_sides_are_checked_before_sizes_are_multiplied() {
