@@ -176,7 +176,7 @@ fn check_volume(path: &Path, volume: Real, extent: Vector3) -> Result<(), Object
     let box_volume = extent.x * extent.y * extent.z;
     let fraction = volume / box_volume;
     // Written so that a NaN volume or a flat box (fraction NaN or infinite) is refused too.
-    if volume >= MIN_VOLUME && fraction >= MIN_VOLUME_FRACTION && fraction <= 1.0 + 1e-9 {
+    if volume >= MIN_VOLUME && (MIN_VOLUME_FRACTION..=1.0 + 1e-9).contains(&fraction) {
         return Ok(());
     }
     Err(ObjectError::DegenerateVolume {
