@@ -262,14 +262,15 @@ mod test {
 
     #[test]
     fn regress_observation_sides_are_checked_before_sizes_are_multiplied() {
-        // (2^62, 0, 0) holds no data, so its shape matches; K·9 intrinsics would overflow.
+        // (2^40, 0, 0) holds no data, so its shape matches the (empty) data; with K that large
+        // and H·W = 0, sizes derived from K alone are not bounded by the file.
         let empty = |shape: &[usize]| NpyArray { descr: "<f4".into(), shape: shape.to_vec(), data: Vec::new() };
         let bytes = npz_bytes(&[
             ("format_version", NpyArray::from_i64(&[], &[OBSERVATION_FORMAT_VERSION])),
-            ("depth", empty(&[1 << 62, 0, 0])),
+            ("depth", empty(&[1 << 40, 0, 0])),
         ])
         .unwrap();
         let e = Observation::from_npz_bytes(Path::new("o.npz"), &bytes).unwrap_err().to_string();
-        assert!(e.contains("o.npz") && e.contains("[4611686018427387904, 0, 0]: an empty side"), "{e}");
+        assert!(e.contains("o.npz") && e.contains("[1099511627776, 0, 0]: an empty side"), "{e}");
     }
 }
