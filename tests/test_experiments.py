@@ -44,7 +44,7 @@ def test_unknown_experiment_is_a_usage_error(tmp_path):
 def test_a_scene_count_below_one_is_one_clear_error(tmp_path):
     p = r2s2r("experiment", "baselines", "--quick", "--count", "0", "--out", str(tmp_path / "x"), check=False)
     assert p.returncode != 0
-    assert "--count: 0, expected at least 1 scene" in p.stderr
+    assert "argument --count: 0 is out of range" in p.stderr
     assert "Traceback" not in p.stderr
 
 

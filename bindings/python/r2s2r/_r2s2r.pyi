@@ -12,6 +12,7 @@ _Path = str | os.PathLike[str]
 
 __version__: str
 __all__ = [
+    "ALLOW_PATHS_VAR",
     "BACKGROUND_ID",
     "CAMERA_RIGS",
     "CLOUD_COLLISION_POINTS",
@@ -28,8 +29,11 @@ __all__ = [
     "LabelConfig",
     "LabelPlan",
     "LabelReport",
+    "MAX_CAMERAS",
     "MAX_DEPTH",
+    "MAX_NAME_LEN",
     "MAX_OBJECTS",
+    "MAX_SCENE_COUNT",
     "MIN_OBJECTS",
     "NOISE_MODELS",
     "NORMALS_K",
@@ -79,6 +83,7 @@ __all__ = [
     "radius_outliers",
     "rearrange_scenes",
     "reconstruct",
+    "refuse_inputs",
     "rotations_to_quaternions",
     "show_grasps",
     "show_replica",
