@@ -16,8 +16,10 @@ import r2s2r as _registers_the_envs  # noqa: F401
 from conftest import SHIPPED_SCENE, r2s2r
 
 PINNED = {
-    "scenes": "e6030baca826380a",
-    "observe": "c54cfcc9f6b9e8db",
+    # Hardening: the folder now holds its .r2s2r-output marker (without it: e6030baca826380a), and
+    # an observation records its scene's id.
+    "scenes": "cb56af1945798a69",
+    "observe": "aa046c2c471040fb",
     "label": "0c0af180bcd56b93",
     "reconstruct_gt": "3feb9780ac28021e",
     "reconstruct_hull": "bbc2208e283f1887",
