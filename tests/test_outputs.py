@@ -22,13 +22,15 @@ def test_a_killed_run_leaves_the_old_output_and_the_next_run_cleans_up(tmp_path)
     out = tmp_path / "scenes"
     subprocess.run([*R2S2R, "scenes", "generate", "--count", "1", "--out", out], check=True, capture_output=True)
     before = _tree(out)
-    # Killed while it samples; its temporary sibling (if it got that far) stays behind.
+    # Killed while it samples (2,000 scenes take minutes); its temporary sibling, had it got that
+    # far, would stay behind.
     p = subprocess.Popen(
-        [*R2S2R, "scenes", "generate", "--count", "40", "--seed", "3", "--out", out],
+        [*R2S2R, "scenes", "generate", "--count", "2000", "--seed", "3", "--out", out],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
     time.sleep(3.0)
+    assert p.poll() is None, "the run ended before it could be killed"
     p.send_signal(signal.SIGKILL)
     p.wait()
     assert _tree(out) == before, "a killed run changed the old output"
