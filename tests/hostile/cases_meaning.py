@@ -11,30 +11,12 @@ import shutil
 from pathlib import Path
 
 import numpy as np
-from corpus import REPO, Case
+from corpus import REPO, Case, copy_scene, scene_with
 
 SHIPPED = REPO / "scenes" / "default"
 SCENE = SHIPPED / "test_0000.json"
 PANDA = REPO / "scenes" / "grippers" / "panda"
 FAST_LABEL = ["--candidates", "5", "--trials", "1"]
-
-
-def copy_scene(d: Path, edit=None) -> Path:
-    """The shipped test_0000 and its meshes in ``d/src``, with ``edit(scene_dict)`` applied."""
-    src = d / "src"
-    (src / "meshes").mkdir(parents=True, exist_ok=True)
-    scene = json.loads(SCENE.read_text())
-    for o in scene["objects"]:
-        for key in ("mesh", "parts"):
-            shutil.copy(SHIPPED / o[key], src / o[key])
-    if edit:
-        edit(scene)
-    (src / "test_0000.json").write_text(json.dumps(scene))
-    return src / "test_0000.json"
-
-
-def scene_with(edit):
-    return lambda d: copy_scene(d, edit)
 
 
 #: Verbs that load a scene: the argv after the scene's path, and the output that must not appear.

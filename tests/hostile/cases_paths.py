@@ -3,34 +3,15 @@ climb out of --out, mesh paths that reach foreign files, and numbers the CLI can
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 from pathlib import Path
 
-from corpus import REPO, Case
+from corpus import REPO, Case, copy_scene, scene_with
 
 SHIPPED = REPO / "scenes" / "default"
 SCENE = SHIPPED / "test_0000.json"
 URDF = REPO / "scenes" / "grippers" / "panda"
-
-
-def copy_scene(d: Path, edit=None, name: str = "src") -> Path:
-    """The shipped test_0000 and the meshes it names, in ``d/name``, with ``edit(scene_dict)`` applied."""
-    src = d / name
-    (src / "meshes").mkdir(parents=True, exist_ok=True)
-    scene = json.loads(SCENE.read_text())
-    for o in scene["objects"]:
-        for key in ("mesh", "parts"):
-            shutil.copy(SHIPPED / o[key], src / o[key])
-    if edit:
-        edit(scene)
-    (src / "test_0000.json").write_text(json.dumps(scene))
-    return src / "test_0000.json"
-
-
-def scene_with(edit):
-    return lambda d: copy_scene(d, edit)
 
 
 #: Names that must not become file names, and why each is hostile.

@@ -81,6 +81,31 @@ class Case:
             raise ValueError(f"case {self.name}: give exactly one of argv and call")
 
 
+# --- helpers for the case files -------------------------------------------------------------------
+
+#: The shipped default scenes, which cases copy and spoil.
+SHIPPED = REPO / "scenes" / "default"
+
+
+def copy_scene(d: Path, edit=None, name: str = "src") -> Path:
+    """The shipped test_0000 and the meshes it names in ``d/name``, with ``edit(scene_dict)`` applied."""
+    src = d / name
+    (src / "meshes").mkdir(parents=True, exist_ok=True)
+    scene = json.loads((SHIPPED / "test_0000.json").read_text())
+    for o in scene["objects"]:
+        for key in ("mesh", "parts"):
+            shutil.copy(SHIPPED / o[key], src / o[key])
+    if edit:
+        edit(scene)
+    (src / "test_0000.json").write_text(json.dumps(scene))
+    return src / "test_0000.json"
+
+
+def scene_with(edit):
+    """A case's ``setup`` that copies the shipped scene with ``edit`` applied."""
+    return lambda d: copy_scene(d, edit)
+
+
 def load_cases(only: str | None = None, pattern: str | None = None) -> list[Case]:
     """Every case of ``cases_*.py`` (or of ``cases_ONLY.py``), optionally filtered by name.
 
