@@ -310,22 +310,23 @@ pub fn absolute(path: &Path) -> PathBuf {
 /// The reason is returned for the caller to put beside its file and field.
 pub fn check_name(name: &str) -> Result<(), String> {
     if name.is_empty() || name.len() > MAX_NAME_LEN {
-        return Err(format!("{:?} must be 1 to {MAX_NAME_LEN} characters", truncate(name)));
+        return Err(format!("{} must be 1 to {MAX_NAME_LEN} characters", quote_short(name)));
     }
     if name.starts_with('.') {
-        return Err(format!("{:?} must not start with '.'", truncate(name)));
+        return Err(format!("{} must not start with '.'", quote_short(name)));
     }
-    if let Some(c) = name.chars().find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))) {
+    if let Some(c) = name.chars().find(|&c| !is_name_char(c)) {
         return Err(format!(
-            "{:?} holds {c:?}: a name becomes a file name, so only letters, digits, '_', '-' and '.' are allowed",
-            truncate(name)
+            "{} holds {c:?}: a name becomes a file name, so only letters, digits, '_', '-' and '.' are allowed",
+            quote_short(name)
         ));
     }
     Ok(())
 }
 
-fn truncate(s: &str) -> String {
-    s.chars().take(MAX_NAME_LEN + 8).collect()
+/// Whether `c` may stand in a name that becomes a file name (see [`check_name`]).
+pub fn is_name_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')
 }
 
 /// The environment variable naming further folders (separated by `:`) that the files a scene,

@@ -68,8 +68,7 @@ pub fn import_gripper(
     let mut copies: Vec<(PathBuf, String)> = Vec::new();
     for (uri, file) in &d.meshes {
         let base = file.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "mesh".into());
-        let base: String =
-            base.chars().map(|c| if c.is_ascii_alphanumeric() || ".-_".contains(c) { c } else { '_' }).collect();
+        let base: String = base.chars().map(|c| if crate::io::is_name_char(c) { c } else { '_' }).collect();
         if let Some((_, n)) = copies.iter().find(|(f, _)| f == file) {
             names.insert(uri.clone(), n.clone());
             continue;

@@ -124,7 +124,7 @@ pub fn import_params(path: &Path, category: &str, id: Option<String>) -> Result<
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let safe: String = stem
             .chars()
-            .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') { c } else { '_' })
+            .map(|c| if crate::io::is_name_char(c) { c } else { '_' })
             .skip_while(|&c| c == '.')
             .take(crate::io::MAX_NAME_LEN)
             .collect();
